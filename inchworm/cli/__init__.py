@@ -1,0 +1,1 @@
+"""The ``inchworm`` command line."""

@@ -1,0 +1,223 @@
+"""``inchworm plan|compile|validate|stats|actions|view``: see docs/cli.md for the exit codes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from inchworm.compiler import pddl
+from inchworm.compiler.naming import PlanReader
+from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
+from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
+from inchworm.dsl.spec import ActionSpec
+from inchworm.errors import ExitCode, InchwormError, PlannerError
+from inchworm.files import write_atomic
+from inchworm.model.problem import Problem, load_problem
+from inchworm.simulator import Replay, replay
+
+
+@dataclass(frozen=True)
+class Task:
+    """What every command starts from: the problem, the actions and the variant."""
+
+    problem: Problem
+    specs: tuple[ActionSpec, ...]
+    variant: Variant
+    actions: tuple[LiftedAction, ...]
+
+    @staticmethod
+    def load(args: argparse.Namespace) -> Task:
+        specs = load_actions(tuple(args.actions))
+        problem = load_problem(args.problem)
+        variant = VARIANTS[args.variant]
+        return Task(problem, specs, variant, lifted_actions(specs, variant))
+
+    def reader(self) -> PlanReader:
+        return PlanReader(self.variant, self.actions)
+
+
+def _write_pddl(task: Task, outdir: Path) -> tuple[Path, Path]:
+    domain = write_atomic(outdir / "domain.pddl", pddl.domain_text(task.actions, task.variant))
+    problem = write_atomic(outdir / "problem.pddl", pddl.problem_text(task.problem, task.variant))
+    return domain, problem
+
+
+def _write_fdr(task: Task, path: Path) -> Path:
+    from inchworm.compiler.fdr import fdr_text
+
+    return write_atomic(path, fdr_text(task.problem, task.actions, task.variant))
+
+
+def _report_rejection(result: Replay, steps_labels: list[str], plan_name: str) -> None:
+    if result.failed_step == 0:
+        print(f"{plan_name}: {result.reason}", file=sys.stderr)
+    elif result.failed_step is not None and result.failed_step <= len(steps_labels):
+        label = steps_labels[result.failed_step - 1]
+        print(f"{plan_name}: step {result.failed_step} {label}: {result.reason}", file=sys.stderr)
+    else:
+        print(f"{plan_name}: {result.reason}", file=sys.stderr)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from inchworm.planner import run_planner
+
+    task = Task.load(args)
+    outdir = Path(args.output)
+    domain, problem = _write_pddl(task, outdir)
+    if args.via == "fdr":
+        inputs = [_write_fdr(task, outdir / "output.sas")]
+    else:
+        inputs = [domain, problem]
+    result = run_planner(inputs, args.search, args.time_limit, args.memory_limit)
+    if result.plan is None:
+        print(f"no plan: the search space was exhausted ({result.seconds:.1f} s)", file=sys.stderr)
+        return ExitCode.NO_PLAN
+    with tempfile.TemporaryDirectory() as scratch:
+        raw = Path(scratch) / "sas_plan"
+        raw.write_text("\n".join(result.plan) + "\n")
+        steps = task.reader().read(raw)
+    checked = replay(task.problem, steps)
+    if not checked.ok:
+        _report_rejection(checked, [s.label for s in steps], "the planner's plan")
+        return ExitCode.PLAN_REJECTED
+    plan_file = write_atomic(outdir / "plan.txt", "".join(s.label + "\n" for s in steps))
+    print(f"plan: {len(steps)} steps, found by {args.search} via {args.via} in {result.seconds:.2f} s, "
+          f"accepted by the simulator")
+    print(f"wrote {domain}, {problem} and {plan_file}")
+    return ExitCode.OK
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    task = Task.load(args)
+    outdir = Path(args.output)
+    if args.format == "fdr":
+        print(f"wrote {_write_fdr(task, outdir / 'output.sas')}")
+    else:
+        domain, problem = _write_pddl(task, outdir)
+        print(f"wrote {domain} and {problem}")
+    return ExitCode.OK
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    task = Task.load(args)
+    steps = task.reader().read(args.plan)
+    result = replay(task.problem, steps)
+    if not result.ok:
+        _report_rejection(result, [s.label for s in steps], str(args.plan))
+        return ExitCode.PLAN_REJECTED
+    print(f"{args.plan}: valid, {len(steps)} steps reach the goal")
+    return ExitCode.OK
+
+
+def cmd_stats(args: argparse.Namespace) -> int:
+    from inchworm.compiler.stats import task_stats
+
+    task = Task.load(args)
+    stats = task_stats(task.problem, task.actions, task.variant, translator=args.translator)
+    if args.json:
+        print(json.dumps(stats, indent=2))
+    else:
+        width = max(len(k) for k in stats)
+        for key, value in stats.items():
+            print(f"{key:<{width}}  {value}")
+    return ExitCode.OK
+
+
+def cmd_actions(args: argparse.Namespace) -> int:
+    specs = load_actions(tuple(args.actions))
+    canonical = lifted_actions(specs, VARIANTS["caco"])
+    for spec in specs:
+        count = sum(1 for a in canonical if a.schema.spec == spec.name)
+        kind = "structure" if spec.becomes_structure else "transit"
+        print(f"{spec.name:<24} {count:>3} lifted  -> {kind:<9}  {spec.description.strip()}")
+    print(f"{len(canonical)} lifted operators in the canonical (caco) domain")
+    return ExitCode.OK
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from inchworm.viewer.command import view
+
+    return view(args)
+
+
+def _add_common(parser: argparse.ArgumentParser, variant: bool = True, actions: bool = True) -> None:
+    parser.add_argument("problem", metavar="PROBLEM.yaml")
+    if actions:
+        parser.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK",
+                            help="built-in pack names or directories of YAML specs (default: paper)")
+    if variant:
+        parser.add_argument("--variant", choices=sorted(VARIANTS), default="caco")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="inchworm", description="Plan self-assembly of modular lattice robots.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    plan = commands.add_parser("plan", help="compile, plan with Fast Downward, check the plan in the simulator")
+    _add_common(plan)
+    plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")
+    plan.add_argument("--search", choices=("lama", "astar-hmax"), default="lama")
+    plan.add_argument("--time-limit", type=float, default=None, metavar="S")
+    plan.add_argument("--memory-limit", type=int, default=None, metavar="MB")
+    plan.add_argument("-o", "--output", default="inchworm-out", metavar="OUTDIR")
+    plan.set_defaults(run=cmd_plan)
+
+    compile_ = commands.add_parser("compile", help="write PDDL or FDR for a variant")
+    _add_common(compile_)
+    compile_.add_argument("--format", choices=("pddl", "fdr"), default="pddl")
+    compile_.add_argument("-o", "--output", default="inchworm-out", metavar="OUTDIR")
+    compile_.set_defaults(run=cmd_compile)
+
+    validate = commands.add_parser("validate", help="replay a plan in the simulator")
+    _add_common(validate)
+    validate.add_argument("plan", metavar="PLAN")
+    validate.set_defaults(run=cmd_validate)
+
+    stats = commands.add_parser("stats", help="sizes of the compiled task")
+    _add_common(stats)
+    stats.add_argument("--json", action="store_true")
+    stats.add_argument("--translator", action="store_true",
+                       help="also run Fast Downward's translator and report its counts")
+    stats.set_defaults(run=cmd_stats)
+
+    actions = commands.add_parser("actions", help="list the actions of packs")
+    actions_commands = actions.add_subparsers(dest="actions_command", required=True)
+    listing = actions_commands.add_parser("list")
+    listing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    listing.set_defaults(run=cmd_actions)
+
+    view = commands.add_parser("view", help="show a problem and a plan in meshcat")
+    _add_common(view)
+    view.add_argument("--plan", default=None)
+    view.add_argument("--html", default=None, metavar="FILE")
+    view.add_argument("--mesh", default=None, metavar="FILE")
+    view.add_argument("--png", default=None, metavar="FILE")
+    view.add_argument("--no-serve", action="store_true", help="do not start the live server")
+    view.set_defaults(run=cmd_view)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.run(args))
+    except InchwormError as error:
+        print(str(error), file=sys.stderr)
+        return int(error.exit_code)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return int(ExitCode.INTERNAL)
+    except Exception as error:  # one line, never a traceback; INCHWORM_DEBUG=1 shows it
+        if os.environ.get("INCHWORM_DEBUG"):
+            raise
+        print(f"internal error: {type(error).__name__}: {error}", file=sys.stderr)
+        return int(ExitCode.INTERNAL)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Compilers from grounded specs to planner inputs: PDDL (four variants) and FDR."""

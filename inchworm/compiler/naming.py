@@ -1,0 +1,133 @@
+"""Ground action names, as PDDL writes them and planners print them: ``(name arg ...)``.
+
+The PDDL writer, the FDR writer and the plan reader all name actions here, so a plan
+found through either compiler reads back into the same simulator steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+from inchworm.compiler.variants import LiftedAction, Variant
+from inchworm.dsl.expressions import AXES
+from inchworm.errors import InputError, Position
+from inchworm.model.geometry import Cell, add
+from inchworm.model.grounding import GroundAction
+from inchworm.simulator import Step
+
+
+def coord_name(axis: int, value: int) -> str:
+    return f"{AXES[axis]}{value}"
+
+
+def count_name(value: int) -> str:
+    return f"n{value}"
+
+
+def offset_param(axis: int, offset: int) -> str:
+    if offset == 0:
+        return f"?{AXES[axis]}0"
+    return f"?{AXES[axis]}{'p' if offset > 0 else 'm'}{abs(offset)}"
+
+
+@dataclass(frozen=True)
+class Signature:
+    """The parameters of a lifted action: a chain of coordinates per axis, robot and counter."""
+
+    action: LiftedAction
+    agent: bool
+
+    @cached_property
+    def ranges(self) -> tuple[range, range, range]:
+        offsets = self.action.schema.all_offsets() + ((0, 0, 0),)
+        return tuple(range(min(o[i] for o in offsets), max(o[i] for o in offsets) + 1) for i in range(3))
+
+    @property
+    def counted(self) -> bool:
+        return self.action.schema.draws_robot and not self.agent
+
+    def cell_params(self, offset: Cell) -> str:
+        return " ".join(offset_param(i, offset[i]) for i in range(3))
+
+    def parameters(self) -> list[tuple[str, str]]:
+        params: list[tuple[str, str]] = [("?r", "robot")] if self.agent else []
+        for axis in range(3):
+            params.extend((offset_param(axis, o), f"{AXES[axis]}coord") for o in self.ranges[axis])
+        if self.counted:
+            params.extend([("?c1", "countable"), ("?c2", "countable")])
+        return params
+
+    def ground_args(self, origin: Cell, robot: str | None = None, outside: int | None = None) -> list[str]:
+        args: list[str] = [robot or "?"] if self.agent else []
+        for axis in range(3):
+            args.extend(coord_name(axis, origin[axis] + o) for o in self.ranges[axis])
+        if self.counted:
+            args.extend([count_name(outside), count_name(outside - 1)])
+        return args
+
+    def ground_name(self, origin: Cell, robot: str | None = None, outside: int | None = None) -> str:
+        return "(" + " ".join([self.action.name] + self.ground_args(origin, robot, outside)) + ")"
+
+
+def connector1(action: LiftedAction, origin: Cell) -> Cell | None:
+    """Where the mover's connector 1 is, in non-canonical variants."""
+    rep = action.before_rep()
+    if action.reverse is None or rep is None:
+        return None
+    return add(origin, rep[0])
+
+
+@dataclass(frozen=True)
+class PlanReader:
+    """Reads plan lines back into simulator steps for one variant's lifted actions."""
+
+    variant: Variant
+    actions: tuple[LiftedAction, ...]
+
+    @cached_property
+    def by_name(self) -> dict[str, Signature]:
+        return {a.name: Signature(a, not self.variant.countable) for a in self.actions}
+
+    def step(self, line: str, where: Position) -> Step:
+        body = line.strip()
+        if not (body.startswith("(") and body.endswith(")")):
+            raise InputError(where, f"expected a ground action '(name arg ...)', found '{body}'")
+        words = body[1:-1].lower().split()
+        if not words:
+            raise InputError(where, "empty action '()'")
+        signature = self.by_name.get(words[0])
+        if signature is None:
+            raise InputError(where, f"unknown action '{words[0]}' for variant {self.variant.name}")
+        params = signature.parameters()
+        args = words[1:]
+        if len(args) != len(params):
+            raise InputError(where, f"'{words[0]}' takes {len(params)} arguments, not {len(args)}")
+        values = dict(zip((p for p, _ in params), args))
+        try:
+            origin = tuple(int(values[offset_param(i, 0)][1:]) for i in range(3))
+            outside = int(values["?c1"][1:]) if signature.counted else None
+        except (ValueError, KeyError):
+            raise InputError(where, f"malformed arguments in '{body}'") from None
+        robot = values.get("?r")
+        expected = signature.ground_name(origin, robot, outside)
+        if expected != "(" + " ".join(words) + ")":
+            raise InputError(where, f"inconsistent arguments: expected {expected}")
+        action = GroundAction(signature.action.schema, origin)
+        return Step(action, robot, connector1(signature.action, origin), outside, expected)
+
+    def read(self, path: Path | str) -> list[Step]:
+        """Steps of a plan file; ``;`` starts a comment, as in Fast Downward's plans."""
+        path = Path(path)
+        try:
+            lines = path.read_text(encoding="utf-8").splitlines()
+        except OSError as error:
+            raise InputError(Position(str(path), 1, 1), f"cannot read plan: {error.strerror}") from None
+        steps: list[Step] = []
+        for number, line in enumerate(lines, 1):
+            content = line.split(";", 1)[0]
+            if content.strip():
+                column = len(content) - len(content.lstrip()) + 1
+                steps.append(self.step(content, Position(str(path), number, column)))
+        return steps

@@ -1,0 +1,170 @@
+"""The PDDL writer: a domain per variant from the schemas, and a problem from the model."""
+
+from __future__ import annotations
+
+from inchworm.compiler.naming import Signature, coord_name, count_name, offset_param
+from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant
+from inchworm.dsl.expressions import AXES
+from inchworm.model.geometry import Cell, Direction, Pose
+from inchworm.model.problem import Problem
+from inchworm.simulator import robot_names
+
+REQUIREMENTS = ":strips :typing :negative-preconditions :disjunctive-preconditions :existential-preconditions"
+
+
+def _angles(variant: Variant) -> tuple[str, ...]:
+    return CANONICAL_ANGLES if variant.canonical else tuple(DIRECTED_ANGLES.values())
+
+
+def _cell(signature: Signature, offset: Cell) -> str:
+    return signature.cell_params(offset)
+
+
+def _at(signature: Signature, rep: tuple[Cell, str]) -> str:
+    robot = "?r " if signature.agent else ""
+    return f"(at_robot {robot}{_cell(signature, rep[0])} {rep[1]})"
+
+
+def action_text(action: LiftedAction, variant: Variant) -> str:
+    sig = Signature(action, agent=not variant.countable)
+    schema = action.schema
+    pre: list[str] = []
+    eff: list[str] = []
+    for axis in range(3):
+        values = list(sig.ranges[axis])
+        pre += [f"(plus_one {offset_param(axis, a)} {offset_param(axis, b)})" for a, b in zip(values, values[1:])]
+    if schema.draws_robot:
+        angle = CANONICAL_ANGLES[schema.aperture_axis]
+        pre.append(f"(at_aperture {_cell(sig, (0, 0, 0))} {angle})")
+        if sig.agent:
+            pre.append("(is_outside ?r)")
+            eff.append("(not (is_outside ?r))")
+        else:
+            pre += ["(is_outside ?c1)", "(robot_less ?c1 ?c2)"]
+            eff += ["(not (is_outside ?c1))", "(is_outside ?c2)"]
+    else:
+        before = action.before_rep()
+        pre.append(_at(sig, before))
+        pre.append(f"(not (supported {_cell(sig, (0, 0, 0))}))")
+        eff.append(f"(not {_at(sig, before)})")
+    for cell in schema.free:
+        pre.append(f"(not (dyn_at {_cell(sig, cell)}))")
+        pre.append(f"(not (obstacle_at {_cell(sig, cell)}))")
+    pre += [f"(supported {_cell(sig, c)})" for c in schema.supported]
+    pre += [f"(dyn_at {_cell(sig, c)})" for c in schema.occupied]
+    eff.append(_at(sig, action.after_rep()))
+    before_cells, after_cells = set(schema.before), set(schema.after)
+    eff += [f"(not (dyn_at {_cell(sig, c)}))" for c in schema.before if c not in after_cells]
+    eff += [f"(dyn_at {_cell(sig, c)})" for c in schema.after if c not in before_cells]
+    if schema.becomes_structure:
+        eff += [f"(supported {_cell(sig, c)})" for c in schema.after]
+    params = " ".join(f"{name} - {kind}" for name, kind in sig.parameters())
+    lines = [f"  (:action {action.name}", f"    :parameters ({params})", "    :precondition (and"]
+    lines += [f"      {p}" for p in pre]
+    lines += ["    )", "    :effect (and"]
+    lines += [f"      {e}" for e in eff]
+    lines += ["    )", "  )"]
+    return "\n".join(lines)
+
+
+def domain_text(actions: tuple[LiftedAction, ...], variant: Variant) -> str:
+    robot = "?r - robot " if not variant.countable else ""
+    coords = "?x - xcoord ?y - ycoord ?z - zcoord"
+    types = "xcoord ycoord zcoord - coord\n    angle"
+    types += "\n    robot" if not variant.countable else "\n    countable"
+    outside = "(is_outside ?r - robot)" if not variant.countable else "(is_outside ?c - countable)\n    (robot_less ?c1 ?c2 - countable)"
+    header = f"""; inchworm domain, variant {variant.name}: {len(actions)} lifted actions
+(define (domain inchworm-{variant.name})
+  (:requirements {REQUIREMENTS})
+  (:types
+    {types}
+  )
+  (:constants {' '.join(_angles(variant))} - angle)
+  (:predicates
+    (at_robot {robot}{coords} ?a - angle)
+    (dyn_at {coords})
+    (obstacle_at {coords})
+    (supported {coords})
+    {outside}
+    (at_aperture {coords} ?a - angle)
+    (plus_one ?c1 ?c2 - coord)
+  )
+"""
+    return header + "\n".join(action_text(a, variant) for a in actions) + "\n)\n"
+
+
+def _pose_fact(pose: Pose, variant: Variant, robot: str | None) -> str:
+    x, y, z = pose.origin
+    angle = CANONICAL_ANGLES[pose.axis]  # connector 1 at the low end: the same name in both models
+    who = f"{robot} " if robot else ""
+    return f"(at_robot {who}{coord_name(0, x)} {coord_name(1, y)} {coord_name(2, z)} {angle})"
+
+
+def _cell_args(cell: Cell) -> str:
+    return " ".join(coord_name(i, cell[i]) for i in range(3))
+
+
+def _goal_pose(pose: Pose, variant: Variant) -> str:
+    """A goal pose holds whichever end a robot's connector 1 is at (and whoever it is)."""
+    cells = pose.cells()
+    if variant.canonical:
+        reps = [(cells[0], CANONICAL_ANGLES[pose.axis])]
+    else:
+        reps = [(cells[0], DIRECTED_ANGLES[Direction(pose.axis, 1)]), (cells[3], DIRECTED_ANGLES[Direction(pose.axis, -1)])]
+    facts = []
+    for cell, angle in reps:
+        if variant.countable:
+            facts.append(f"(at_robot {_cell_args(cell)} {angle})")
+        else:
+            facts.append(f"(exists (?r - robot) (at_robot ?r {_cell_args(cell)} {angle}))")
+    return facts[0] if len(facts) == 1 else "(or " + " ".join(facts) + ")"
+
+
+def goal_conditions(problem: Problem, variant: Variant) -> list[str]:
+    goal = problem.goal
+    conditions: list[str] = []
+    if goal.reach is not None:
+        options = [f"(dyn_at {_cell_args(c)})" for c in problem.reach_cells()]
+        conditions.append("(or " + " ".join(options) + ")" if options else "(or)")
+    conditions += [f"(dyn_at {_cell_args(c)})" for c in goal.occupied]
+    conditions += [_goal_pose(p, variant) for p in goal.poses]
+    return conditions
+
+
+def problem_text(problem: Problem, variant: Variant) -> str:
+    X, Y, Z = problem.size
+    objects = [" ".join(coord_name(i, v) for v in range(n)) + f" - {AXES[i]}coord" for i, n in enumerate((X, Y, Z))]
+    init: list[str] = []
+    for i, n in enumerate((X, Y, Z)):
+        init += [f"(plus_one {coord_name(i, v)} {coord_name(i, v + 1)})" for v in range(n - 1)]
+    names = robot_names(problem.robots)
+    structure_names = [f"s{k}" for k in range(1, len(problem.structure) + 1)]
+    if variant.countable:
+        objects.append(" ".join(count_name(k) for k in range(problem.robots + 1)) + " - countable")
+        init += [f"(robot_less {count_name(k)} {count_name(k - 1)})" for k in range(1, problem.robots + 1)]
+        init.append(f"(is_outside {count_name(problem.robots)})")
+    else:
+        if names or structure_names:
+            objects.append(" ".join(list(names) + structure_names) + " - robot")
+        init += [f"(is_outside {n})" for n in names]
+    for aperture in problem.apertures:
+        init.append(f"(at_aperture {_cell_args(aperture.pose.origin)} {CANONICAL_ANGLES[aperture.pose.axis]})")
+    for cell in sorted(problem.anchors):
+        init += [f"(dyn_at {_cell_args(cell)})", f"(supported {_cell_args(cell)})"]
+    for pose, name in zip(problem.structure, structure_names):
+        init.append(_pose_fact(pose, variant, None if variant.countable else name))
+        for cell in pose.cells():
+            init += [f"(dyn_at {_cell_args(cell)})", f"(supported {_cell_args(cell)})"]
+    init += [f"(obstacle_at {_cell_args(c)})" for c in sorted(problem.obstacles)]
+    goal = goal_conditions(problem, variant)
+    lines = [f"; inchworm problem from {problem.path}, variant {variant.name}",
+             f"(define (problem inchworm-{variant.name}-task)",
+             f"  (:domain inchworm-{variant.name})",
+             "  (:objects"]
+    lines += [f"    {o}" for o in objects]
+    lines += ["  )", "  (:init"]
+    lines += [f"    {f}" for f in init]
+    lines += ["  )", "  (:goal (and"]
+    lines += [f"    {g}" for g in goal]
+    lines += ["  ))", ")"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,81 @@
+"""The four domain variants: canonical or not (3 or 6 orientations), countable or agents."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from inchworm.dsl.spec import ActionSpec
+from inchworm.model.geometry import Cell, Direction, sub
+from inchworm.model.grounding import Schema, build_schemas, canonical_schemas
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    canonical: bool
+    countable: bool
+
+
+VARIANTS = {
+    "caco": Variant("caco", canonical=True, countable=True),
+    "ncaco": Variant("ncaco", canonical=False, countable=True),
+    "canco": Variant("canco", canonical=True, countable=False),
+    "ncanco": Variant("ncanco", canonical=False, countable=False),
+}
+
+CANONICAL_ANGLES = ("ang0", "ang90", "ang450")
+DIRECTED_ANGLES = {
+    Direction(0, 1): "ang0", Direction(0, -1): "ang180",
+    Direction(1, 1): "ang90", Direction(1, -1): "ang270",
+    Direction(2, 1): "ang450", Direction(2, -1): "ang630",
+}
+
+
+def direction_between(a: Cell, b: Cell) -> Direction:
+    step = sub(b, a)
+    axis = next(i for i in range(3) if step[i] != 0)
+    return Direction(axis, 1 if step[axis] > 0 else -1)
+
+
+@dataclass(frozen=True)
+class LiftedAction:
+    """One PDDL action schema: a schema and, when not canonical, which end is connector 1.
+
+    ``reverse`` means the mover's connector 1 sits at local index 3 (it faces -u).
+    """
+
+    schema: Schema
+    reverse: bool | None  # None in canonical variants
+
+    @property
+    def name(self) -> str:
+        if self.reverse is None or self.schema.draws_robot:
+            return self.schema.name
+        return self.schema.name + ("_r" if self.reverse else "_f")
+
+    def before_rep(self) -> tuple[Cell, str] | None:
+        return _rep(self.schema.before, self.reverse) if self.schema.before else None
+
+    def after_rep(self) -> tuple[Cell, str]:
+        return _rep(self.schema.after, self.reverse)
+
+
+def _rep(cells: tuple[Cell, ...], reverse: bool | None) -> tuple[Cell, str]:
+    """How at_robot names a robot on these cells: (offset of its origin, angle constant)."""
+    if reverse is None:
+        low = min(cells)
+        axis = next(i for i in range(3) if max(cells)[i] != low[i])
+        return low, CANONICAL_ANGLES[axis]
+    first, second = (cells[3], cells[2]) if reverse else (cells[0], cells[1])
+    return first, DIRECTED_ANGLES[direction_between(first, second)]
+
+
+def lifted_actions(specs: tuple[ActionSpec, ...], variant: Variant) -> tuple[LiftedAction, ...]:
+    schemas = build_schemas(specs)
+    if variant.canonical:
+        return tuple(LiftedAction(s, None) for s in canonical_schemas(schemas))
+    actions: list[LiftedAction] = []
+    for schema in schemas:
+        reps = (False,) if schema.draws_robot else (False, True)
+        actions.extend(LiftedAction(schema, r) for r in reps)
+    return tuple(actions)

@@ -1,0 +1,48 @@
+"""Errors that reach the user as one line, and the exit codes of the command line."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+
+class ExitCode(IntEnum):
+    OK = 0
+    NO_PLAN = 1  # the task is unsolvable, or the search space was exhausted
+    BAD_INPUT = 2  # malformed YAML, grammar error, unknown action, pose outside the grid...
+    LIMIT = 3  # time or memory limit reached
+    PLAN_REJECTED = 4  # the simulator rejected a plan
+    INTERNAL = 70  # a bug in inchworm or an unexpected planner failure
+
+
+@dataclass(frozen=True)
+class Position:
+    """1-based line and column inside a file."""
+
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class InchwormError(Exception):
+    exit_code = ExitCode.INTERNAL
+
+
+class InputError(InchwormError):
+    """Bad input, reported as ``FILE:LINE:COL: message``."""
+
+    exit_code = ExitCode.BAD_INPUT
+
+    def __init__(self, where: Position | str, message: str) -> None:
+        self.where = where
+        self.message = message
+        super().__init__(f"{where}: {message}")
+
+
+class PlannerError(InchwormError):
+    def __init__(self, message: str, exit_code: ExitCode) -> None:
+        self.exit_code = exit_code
+        super().__init__(message)

@@ -1,0 +1,144 @@
+"""Lattice geometry: world directions, local frames, robot poses and canonical folding."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import product
+
+from inchworm.dsl.expressions import AXES, Vec, WorldAxis
+
+Cell = tuple[int, int, int]
+ROBOT_LENGTH = 4
+
+
+@dataclass(frozen=True, order=True)
+class Direction:
+    """A signed world axis: axis 0, 1, 2 for x, y, z and sign +1 or -1."""
+
+    axis: int
+    sign: int
+
+    @property
+    def vector(self) -> Cell:
+        v = [0, 0, 0]
+        v[self.axis] = self.sign
+        return (v[0], v[1], v[2])
+
+    @property
+    def tag(self) -> str:
+        return ("p" if self.sign > 0 else "n") + AXES[self.axis]
+
+    def __neg__(self) -> Direction:
+        return Direction(self.axis, -self.sign)
+
+    def __str__(self) -> str:
+        return ("+" if self.sign > 0 else "-") + AXES[self.axis]
+
+
+DIRECTIONS = tuple(Direction(a, s) for a in range(3) for s in (1, -1))
+UP = Direction(2, 1)
+
+
+def add(a: Cell, b: Cell) -> Cell:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def sub(a: Cell, b: Cell) -> Cell:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def neighbours(cell: Cell) -> list[Cell]:
+    return [add(cell, d.vector) for d in DIRECTIONS]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Where the local axes u (forward), v (lateral) and w (up) point in the world."""
+
+    u: Direction
+    v: Direction
+    w: Direction
+
+    def to_world(self, vec: Vec) -> Cell:
+        result = [0, 0, 0]
+        for coefficient, direction in ((vec.u, self.u), (vec.v, self.v), (vec.w, self.w)):
+            result[direction.axis] += coefficient * direction.sign
+        return (result[0], result[1], result[2])
+
+    def tag(self, uses_v: bool) -> str:
+        parts = [self.u.tag]
+        if self.w != UP:
+            parts.append(self.w.tag)
+        if uses_v:
+            parts.append(self.v.tag)
+        return "_".join(parts)
+
+
+def up_directions(u: Direction) -> list[Direction]:
+    """The gravity rule: horizontal movers ride on top (w = +z); vertical ones beside a column."""
+    if u.axis != 2:
+        return [UP]
+    return [d for d in DIRECTIONS if d.axis != 2]
+
+
+def frames_for(employable: tuple[WorldAxis, ...]) -> list[Frame]:
+    """Every frame an action may be employed in: u along an allowed axis, w by the gravity rule."""
+    frames: list[Frame] = []
+    for entry in employable:
+        axis = AXES.index(entry.axis)
+        signs = (1, -1) if entry.sign is None else (entry.sign,)
+        for sign in signs:
+            u = Direction(axis, sign)
+            for w in up_directions(u):
+                for v in DIRECTIONS:
+                    if v.axis not in (u.axis, w.axis):
+                        frame = Frame(u, v, w)
+                        if frame not in frames:
+                            frames.append(frame)
+    return frames
+
+
+def aperture_frame(axis: int) -> Frame:
+    """The frame of robots entering along +axis: up is +z, or +x for a vertical aperture."""
+    u = Direction(axis, 1)
+    w = UP if axis != 2 else Direction(0, 1)
+    v_axis = ({0, 1, 2} - {u.axis, w.axis}).pop()
+    return Frame(u, Direction(v_axis, 1), w)
+
+
+@dataclass(frozen=True, order=True)
+class Pose:
+    """A canonical robot pose: the connector with the lowest coordinates, and the axis."""
+
+    origin: Cell
+    axis: int
+
+    def cells(self) -> tuple[Cell, ...]:
+        step = Direction(self.axis, 1).vector
+        return tuple(add(self.origin, tuple(k * s for s in step)) for k in range(ROBOT_LENGTH))
+
+    def __str__(self) -> str:
+        x, y, z = self.origin
+        return f"({x},{y},{z}) along {AXES[self.axis]}"
+
+
+def pose_of(cells: tuple[Cell, ...] | list[Cell]) -> Pose:
+    """The canonical pose of four collinear consecutive cells (in any order)."""
+    low = min(cells)
+    high = max(cells)
+    axis = next(i for i in range(3) if high[i] != low[i])
+    return Pose(low, axis)
+
+
+def is_bar(cells: tuple[Cell, ...]) -> bool:
+    """True when the cells are four consecutive connectors along one axis, in order."""
+    if len(cells) != ROBOT_LENGTH:
+        return False
+    step = sub(cells[1], cells[0])
+    if sorted(abs(s) for s in step) != [0, 0, 1]:
+        return False
+    return all(sub(cells[k + 1], cells[k]) == step for k in range(ROBOT_LENGTH - 1))
+
+
+def box(low: Cell, high: Cell) -> list[Cell]:
+    return list(product(range(low[0], high[0] + 1), range(low[1], high[1] + 1), range(low[2], high[2] + 1)))

@@ -1,0 +1,224 @@
+"""The one semantics: which cells each ground action reads and writes.
+
+A spec instantiated in one world frame is a ``Schema``: every cell it touches as an offset
+from the mover's canonical origin (or from the aperture, for insertions). Grounding finds
+the origins where a schema fits the grid. The simulator, the PDDL writer and the FDR writer
+all read cells from here and nowhere else.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from inchworm.dsl.spec import ActionSpec
+from inchworm.model.geometry import Cell, Frame, Pose, add, aperture_frame, frames_for, pose_of, sub
+from inchworm.model.problem import Problem
+
+
+@dataclass(frozen=True)
+class Schema:
+    """A spec in one world frame; cells are offsets from the origin (see module doc)."""
+
+    name: str
+    spec: str
+    frame: Frame
+    draws_robot: bool
+    aperture_axis: int | None
+    before: tuple[Cell, ...]  # the mover's cells in connector order; () for insertions
+    after: tuple[Cell, ...]  # where each of those connectors ends, in the same order
+    free: tuple[Cell, ...]
+    occupied: tuple[Cell, ...]
+    supported: tuple[Cell, ...]
+    becomes_structure: bool
+
+    @property
+    def before_pose(self) -> Pose | None:
+        return pose_of(self.before) if self.before else None
+
+    @property
+    def after_pose(self) -> Pose:
+        return pose_of(self.after)
+
+    def grid_offsets(self) -> tuple[Cell, ...]:
+        """Offsets that must lie inside the grid (the mover's cells and the free ones)."""
+        return tuple(dict.fromkeys(self.before + self.after + self.free))
+
+    def grip_offsets(self) -> tuple[Cell, ...]:
+        return tuple(dict.fromkeys(self.supported + self.occupied))
+
+    def all_offsets(self) -> tuple[Cell, ...]:
+        return tuple(dict.fromkeys(self.grid_offsets() + self.grip_offsets()))
+
+    def key(self) -> tuple:
+        """Equal keys mean equal ground actions in the canonical model."""
+        return (self.spec, self.draws_robot, self.aperture_axis, frozenset(self.before), frozenset(self.after),
+                frozenset(self.free), frozenset(self.occupied), frozenset(self.supported), self.becomes_structure)
+
+
+@dataclass(frozen=True)
+class GroundAction:
+    schema: Schema
+    origin: Cell
+
+    def cells(self, offsets: tuple[Cell, ...]) -> tuple[Cell, ...]:
+        return tuple(add(self.origin, o) for o in offsets)
+
+    @property
+    def before(self) -> tuple[Cell, ...]:
+        return self.cells(self.schema.before)
+
+    @property
+    def after(self) -> tuple[Cell, ...]:
+        return self.cells(self.schema.after)
+
+    @property
+    def free(self) -> tuple[Cell, ...]:
+        return self.cells(self.schema.free)
+
+    @property
+    def occupied(self) -> tuple[Cell, ...]:
+        return self.cells(self.schema.occupied)
+
+    @property
+    def supported(self) -> tuple[Cell, ...]:
+        return self.cells(self.schema.supported)
+
+    @property
+    def before_pose(self) -> Pose | None:
+        return pose_of(self.before) if self.schema.before else None
+
+    @property
+    def after_pose(self) -> Pose:
+        return pose_of(self.after)
+
+
+def _uses_v(spec: ActionSpec) -> bool:
+    cells = spec.after_cells() + spec.free + spec.occupied + spec.supported
+    return spec.axis.unit == "v" or any(c.v != 0 for c in cells)
+
+
+def _instantiate(spec: ActionSpec, frame: Frame, aperture_axis: int | None) -> Schema:
+    world = lambda vecs: tuple(frame.to_world(v) for v in vecs)  # noqa: E731
+    before = world(spec.before_cells())
+    base = pose_of(before).origin if before else (0, 0, 0)
+    shift = lambda cells: tuple(sub(c, base) for c in cells)  # noqa: E731
+    tag = frame.tag(_uses_v(spec)) if aperture_axis is None else frame.u.tag
+    return Schema(
+        name=f"{spec.name}_{tag}",
+        spec=spec.name,
+        frame=frame,
+        draws_robot=spec.draws_robot,
+        aperture_axis=aperture_axis,
+        before=shift(before),
+        after=shift(world(spec.after_cells())),
+        free=shift(world(spec.required_free())),
+        occupied=shift(world(spec.occupied)),
+        supported=shift(world(spec.supported)),
+        becomes_structure=spec.becomes_structure,
+    )
+
+
+def build_schemas(specs: tuple[ActionSpec, ...]) -> tuple[Schema, ...]:
+    """Every spec in every frame it is employable in, identical ground behaviour merged.
+
+    Two frames that differ only in a direction the spec never uses (say v, for a
+    traverse) give one schema: this is where the canonical folding of frames happens.
+    """
+    schemas: dict[tuple, Schema] = {}
+    for spec in specs:
+        if spec.draws_robot:
+            candidates = [_instantiate(spec, aperture_frame(axis), axis) for axis in range(3)]
+        else:
+            candidates = [_instantiate(spec, frame, None) for frame in frames_for(spec.employable)]
+        for schema in candidates:
+            ordered = (schema.key(), schema.before, schema.after)
+            schemas.setdefault(ordered, schema)
+    return tuple(schemas.values())
+
+
+def canonical_schemas(schemas: tuple[Schema, ...]) -> tuple[Schema, ...]:
+    """One schema per canonical ground behaviour (the order of connectors forgotten)."""
+    merged: dict[tuple, Schema] = {}
+    for schema in schemas:
+        merged.setdefault(schema.key(), schema)
+    return tuple(merged.values())
+
+
+@dataclass(frozen=True)
+class WorldMasks:
+    """Per-cell facts of a problem as boolean arrays, padded so offsets may look outside."""
+
+    pad: int
+    free_ok: np.ndarray  # inside the grid, no obstacle, no rail
+    grip_ok: np.ndarray  # may ever hold a connector: free_ok or a rail anchor
+
+    @staticmethod
+    def of(problem: Problem, pad: int) -> WorldMasks:
+        shape = tuple(s + 2 * pad for s in problem.size)
+        free_ok = np.zeros(shape, dtype=bool)
+        X, Y, Z = problem.size
+        free_ok[pad:pad + X, pad:pad + Y, pad:pad + Z] = True
+        grip_ok = free_ok.copy()
+        for x, y, z in problem.obstacles:
+            free_ok[x + pad, y + pad, z + pad] = False
+            grip_ok[x + pad, y + pad, z + pad] = False
+        for x, y, z in problem.anchors:
+            if all(0 <= c + pad < s for c, s in zip((x, y, z), shape)):
+                free_ok[x + pad, y + pad, z + pad] = False
+                grip_ok[x + pad, y + pad, z + pad] = True
+        return WorldMasks(pad, free_ok, grip_ok)
+
+
+def _max_offset(schemas: tuple[Schema, ...]) -> int:
+    return max((abs(c) for s in schemas for o in s.all_offsets() for c in o), default=0) + 1
+
+
+def ground_origins(problem: Problem, schema: Schema, masks: WorldMasks) -> np.ndarray:
+    """The origins (n x 3 int array) where the schema fits: cells in the grid, grips possible."""
+    if schema.draws_robot:
+        origins = np.array([a.pose.origin for a in problem.apertures if a.pose.axis == schema.aperture_axis],
+                           dtype=np.int64).reshape(-1, 3)
+    else:
+        grid_offsets = np.array(schema.grid_offsets(), dtype=np.int64)
+        low = -grid_offsets.min(axis=0)
+        high = np.array(problem.size) - 1 - grid_offsets.max(axis=0)
+        if np.any(high < low):
+            return np.zeros((0, 3), dtype=np.int64)
+        axes = [np.arange(low[i], high[i] + 1) for i in range(3)]
+        origins = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    keep = np.ones(len(origins), dtype=bool)
+    p = masks.pad
+    for offset in schema.grid_offsets():
+        c = origins + np.array(offset) + p
+        keep &= masks.free_ok[c[:, 0], c[:, 1], c[:, 2]]
+    for offset in schema.grip_offsets():
+        c = origins + np.array(offset) + p
+        inside = np.all((c >= 0) & (c < np.array(masks.grip_ok.shape)), axis=1)
+        ok = np.zeros(len(origins), dtype=bool)
+        ok[inside] = masks.grip_ok[c[inside, 0], c[inside, 1], c[inside, 2]]
+        keep &= ok
+    return origins[keep]
+
+
+@dataclass(frozen=True)
+class Grounding:
+    """All schemas of a problem with the origins where each may apply."""
+
+    problem: Problem
+    schemas: tuple[Schema, ...]
+    origins: tuple[np.ndarray, ...]
+
+    def actions(self):
+        for schema, origins in zip(self.schemas, self.origins):
+            for origin in origins:
+                yield GroundAction(schema, (int(origin[0]), int(origin[1]), int(origin[2])))
+
+    def count(self) -> int:
+        return int(sum(len(o) for o in self.origins))
+
+
+def ground(problem: Problem, schemas: tuple[Schema, ...]) -> Grounding:
+    masks = WorldMasks.of(problem, _max_offset(schemas))
+    return Grounding(problem, schemas, tuple(ground_origins(problem, s, masks) for s in schemas))
