@@ -1,0 +1,51 @@
+"""Shared fixtures: the paper pack, small problems written on the fly, the CLI as a user runs it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from inchworm.dsl.packs import load_actions
+from inchworm.model.problem import Problem, load_problem
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+
+
+@pytest.fixture(scope="session")
+def paper_specs():
+    return load_actions(("paper",))
+
+
+@pytest.fixture
+def write_file(tmp_path: Path):
+    def write(name: str, text: str) -> Path:
+        path = tmp_path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(textwrap.dedent(text).lstrip("\n"))
+        return path
+
+    return write
+
+
+@pytest.fixture
+def make_problem(write_file):
+    def make(text: str, name: str = "problem.yaml") -> Problem:
+        return load_problem(write_file(name, text))
+
+    return make
+
+
+def run_cli(*args: str | Path, cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Run ``inchworm ARGS`` in a fresh interpreter, as a user would."""
+    command = [sys.executable, "-m", "inchworm.cli.main", *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+@pytest.fixture
+def cli():
+    return run_cli
