@@ -14,8 +14,9 @@ from inchworm.compiler.variants import LiftedAction, Variant
 from inchworm.dsl.expressions import AXES
 from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell, add
-from inchworm.model.grounding import GroundAction
-from inchworm.simulator import Step
+from inchworm.model.grounding import GroundAction, Grounding, Schema
+from inchworm.simulator import State, Step
+from inchworm.simulator.lattice import local_failure
 
 
 def coord_name(axis: int, value: int) -> str:
@@ -131,3 +132,36 @@ class PlanReader:
                 column = len(content) - len(content.lstrip()) + 1
                 steps.append(self.step(content, Position(str(path), number, column)))
         return steps
+
+
+def variant_steps(actions: tuple[LiftedAction, ...], variant: Variant, grounding: Grounding, state: State) -> list[Step]:
+    """Every ground action of the variant applicable in ``state``, as a named simulator step."""
+    by_schema: dict[Schema, list[LiftedAction]] = {}
+    for action in actions:
+        by_schema.setdefault(action.schema, []).append(action)
+    occupancy = state.occupancy()
+    problem = grounding.problem
+    steps: list[Step] = []
+    for ground_action in grounding.candidates(r.pose for r in state.robots if not r.structure):
+        lifted = by_schema.get(ground_action.schema)
+        if not lifted or local_failure(problem, state, Step(ground_action), occupancy) is not None:
+            continue
+        origin = ground_action.origin
+        if ground_action.schema.draws_robot:
+            signature = Signature(lifted[0], not variant.countable)
+            if variant.countable:
+                outside = len(state.outside)
+                steps.append(Step(ground_action, None, None, outside, signature.ground_name(origin, None, outside)))
+            else:
+                steps += [Step(ground_action, name, None, None, signature.ground_name(origin, name))
+                          for name in state.outside]
+            continue
+        mover = occupancy[ground_action.before[0]]
+        for action in lifted:
+            first = connector1(action, origin)
+            if first is not None and first != mover.cells[0]:
+                continue
+            robot = None if variant.countable else mover.name
+            name = Signature(action, not variant.countable).ground_name(origin, robot)
+            steps.append(Step(ground_action, robot, first, None, name))
+    return steps

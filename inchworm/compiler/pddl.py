@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from inchworm.compiler.naming import Signature, coord_name, count_name, offset_param
-from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant
+from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant, direction_between
 from inchworm.dsl.expressions import AXES
 from inchworm.model.geometry import Cell, Direction, Pose
 from inchworm.model.problem import Problem
-from inchworm.simulator import robot_names
+from inchworm.simulator import Robot, State, initial_state
 
 REQUIREMENTS = ":strips :typing :negative-preconditions :disjunctive-preconditions :existential-preconditions"
 
@@ -93,13 +93,6 @@ def domain_text(actions: tuple[LiftedAction, ...], variant: Variant) -> str:
     return header + "\n".join(action_text(a, variant) for a in actions) + "\n)\n"
 
 
-def _pose_fact(pose: Pose, variant: Variant, robot: str | None) -> str:
-    x, y, z = pose.origin
-    angle = CANONICAL_ANGLES[pose.axis]  # connector 1 at the low end: the same name in both models
-    who = f"{robot} " if robot else ""
-    return f"(at_robot {who}{coord_name(0, x)} {coord_name(1, y)} {coord_name(2, z)} {angle})"
-
-
 def _cell_args(cell: Cell) -> str:
     return " ".join(coord_name(i, cell[i]) for i in range(3))
 
@@ -131,31 +124,54 @@ def goal_conditions(problem: Problem, variant: Variant) -> list[str]:
     return conditions
 
 
-def problem_text(problem: Problem, variant: Variant) -> str:
+def _robot_fact(robot: Robot, variant: Variant) -> str:
+    """at_robot for a simulator robot: canonical origin, or connector 1 and its direction."""
+    if variant.canonical:
+        pose = robot.pose
+        cell, angle = pose.origin, CANONICAL_ANGLES[pose.axis]
+    else:
+        cell = robot.cells[0]
+        angle = DIRECTED_ANGLES[direction_between(robot.cells[0], robot.cells[1])]
+    who = "" if variant.countable else f"{robot.name} "
+    return f"(at_robot {who}{_cell_args(cell)} {angle})"
+
+
+def state_facts(problem: Problem, state: State, variant: Variant) -> list[str]:
+    """The fluent facts of a simulator state, as the PDDL problem's init writes them."""
+    facts: list[str] = []
+    if variant.countable:
+        facts.append(f"(is_outside {count_name(len(state.outside))})")
+    else:
+        facts += [f"(is_outside {n})" for n in state.outside]
+    for cell in sorted(problem.anchors):
+        facts += [f"(dyn_at {_cell_args(cell)})", f"(supported {_cell_args(cell)})"]
+    for robot in state.robots:
+        facts.append(_robot_fact(robot, variant))
+        facts += [f"(dyn_at {_cell_args(c)})" for c in robot.cells]
+        if robot.structure:
+            facts += [f"(supported {_cell_args(c)})" for c in robot.cells]
+    return facts
+
+
+def problem_text(problem: Problem, variant: Variant, state: State | None = None) -> str:
+    """The PDDL problem; its init is the problem's initial state, or ``state`` when given."""
+    state = initial_state(problem) if state is None else state
     X, Y, Z = problem.size
     objects = [" ".join(coord_name(i, v) for v in range(n)) + f" - {AXES[i]}coord" for i, n in enumerate((X, Y, Z))]
     init: list[str] = []
     for i, n in enumerate((X, Y, Z)):
         init += [f"(plus_one {coord_name(i, v)} {coord_name(i, v + 1)})" for v in range(n - 1)]
-    names = robot_names(problem.robots)
-    structure_names = [f"s{k}" for k in range(1, len(problem.structure) + 1)]
     if variant.countable:
         objects.append(" ".join(count_name(k) for k in range(problem.robots + 1)) + " - countable")
         init += [f"(robot_less {count_name(k)} {count_name(k - 1)})" for k in range(1, problem.robots + 1)]
-        init.append(f"(is_outside {count_name(problem.robots)})")
     else:
-        if names or structure_names:
-            objects.append(" ".join(list(names) + structure_names) + " - robot")
-        init += [f"(is_outside {n})" for n in names]
+        names = sorted({r.name for r in state.robots} | set(state.outside))
+        if names:
+            objects.append(" ".join(names) + " - robot")
     for aperture in problem.apertures:
         init.append(f"(at_aperture {_cell_args(aperture.pose.origin)} {CANONICAL_ANGLES[aperture.pose.axis]})")
-    for cell in sorted(problem.anchors):
-        init += [f"(dyn_at {_cell_args(cell)})", f"(supported {_cell_args(cell)})"]
-    for pose, name in zip(problem.structure, structure_names):
-        init.append(_pose_fact(pose, variant, None if variant.countable else name))
-        for cell in pose.cells():
-            init += [f"(dyn_at {_cell_args(cell)})", f"(supported {_cell_args(cell)})"]
     init += [f"(obstacle_at {_cell_args(c)})" for c in sorted(problem.obstacles)]
+    init += state_facts(problem, state, variant)
     goal = goal_conditions(problem, variant)
     lines = [f"; inchworm problem from {problem.path}, variant {variant.name}",
              f"(define (problem inchworm-{variant.name}-task)",

@@ -9,6 +9,7 @@ all read cells from here and nowhere else.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -217,6 +218,22 @@ class Grounding:
 
     def count(self) -> int:
         return int(sum(len(o) for o in self.origins))
+
+    @cached_property
+    def by_mover(self) -> dict[Pose | None, tuple[GroundAction, ...]]:
+        """Ground actions by the canonical pose of their mover (None: insertions)."""
+        index: dict[Pose | None, list[GroundAction]] = {}
+        for action in self.actions():
+            index.setdefault(action.before_pose, []).append(action)
+        return {pose: tuple(actions) for pose, actions in index.items()}
+
+    def candidates(self, poses) -> list[GroundAction]:
+        """The ground actions that could move a robot at one of ``poses``, and the insertions."""
+        index = self.by_mover
+        found = list(index.get(None, ()))
+        for pose in poses:
+            found.extend(index.get(pose, ()))
+        return found
 
 
 def ground(problem: Problem, schemas: tuple[Schema, ...]) -> Grounding:

@@ -185,7 +185,8 @@ def goal_reached(problem: Problem, state: State) -> bool:
 def applicable(grounding: Grounding, state: State) -> list[GroundAction]:
     occupancy = state.occupancy()
     problem = grounding.problem
-    return [a for a in grounding.actions() if local_failure(problem, state, Step(a), occupancy) is None]
+    candidates = grounding.candidates(r.pose for r in state.robots if not r.structure)
+    return [a for a in candidates if local_failure(problem, state, Step(a), occupancy) is None]
 
 
 def configuration(state: State) -> tuple[frozenset, int]:

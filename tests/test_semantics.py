@@ -1,0 +1,126 @@
+"""One semantics: the simulator, the compiled PDDL (grounded by Fast Downward) and the global rules agree."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+from fast_downward.translate import instantiate, normalize, options, pddl_parser
+
+from inchworm.compiler import pddl
+from inchworm.compiler.naming import variant_steps
+from inchworm.compiler.variants import VARIANTS, lifted_actions
+from inchworm.model.grounding import build_schemas, canonical_schemas, ground
+from inchworm.simulator import apply, check_global, initial_state
+
+# A rail along x at z=0, a line continuing it, a post on the line and a pillar: every paper
+# action (vertical ones included) can apply somewhere.
+WORLD = """
+grid: [9, 4, 7]
+robots: 3
+apertures: [{at: [0, 1, 1], axis: x}]
+obstacles: [{cells: [[7, 2, 1], [2, 3, 0]]}]
+structure:
+  - {at: [4, 1, 0], axis: x}
+  - {at: [5, 1, 1], axis: z}
+goal: {reach: [8, 3, 0]}
+"""
+
+
+def random_states(problem, schemas, count: int, seed: int, steps: int = 12):
+    """Distinct states met on seeded random walks of applicable actions."""
+    grounding = ground(problem, schemas)
+    actions = lifted_actions_for(schemas)
+    rng = random.Random(seed)
+    states = [initial_state(problem)]
+    while len(states) < count:
+        state = initial_state(problem)
+        for _ in range(rng.randint(1, steps)):
+            choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
+            if not choices:
+                break
+            state = apply(problem, state, rng.choice(choices))
+            if state not in states:
+                states.append(state)
+    return states[:count]
+
+
+def lifted_actions_for(schemas):
+    from inchworm.compiler.variants import LiftedAction
+
+    return tuple(LiftedAction(s, None) for s in canonical_schemas(schemas))
+
+
+def fd_ground(domain_file, problem_file):
+    """Fast Downward's own grounding of the PDDL task: its propositional actions by name."""
+    options.set_options([str(domain_file), str(problem_file)])
+    task = pddl_parser.open(domain_filename=str(domain_file), problem_filename=str(problem_file))
+    normalize.normalize(task)
+    _, _, actions, _, _, _ = instantiate.explore(task)
+    return {action.name: action for action in actions}
+
+
+def atom_text(atom) -> str:
+    return "(" + " ".join([atom.predicate, *atom.args]) + ")"
+
+
+def holds(action, facts: set[str]) -> bool:
+    return all((atom_text(a) in facts) != a.negated for a in action.precondition)
+
+
+def successor(action, facts: set[str]) -> set[str]:
+    result = set(facts) - {atom_text(a) for _, a in action.del_effects}
+    return result | {atom_text(a) for _, a in action.add_effects}
+
+
+@pytest.mark.parametrize("variant_name", ["caco", "ncaco", "canco", "ncanco"])
+def test_simulator_and_translator_agree_on_random_states(variant_name, make_problem, paper_specs, tmp_path):
+    problem = make_problem(WORLD)
+    variant = VARIANTS[variant_name]
+    actions = lifted_actions(paper_specs, variant)
+    grounding = ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
+    domain_file = tmp_path / "domain.pddl"
+    domain_file.write_text(pddl.domain_text(actions, variant))
+    states = random_states(problem, build_schemas(paper_specs), count=8, seed=7 + len(variant_name))
+    specs_seen: set[str] = set()
+    for number, state in enumerate(states):
+        problem_file = tmp_path / f"problem{number}.pddl"
+        problem_file.write_text(pddl.problem_text(problem, variant, state))
+        fd_actions = fd_ground(domain_file, problem_file)
+        facts = set(pddl.state_facts(problem, state, variant))
+        fd_applicable = {name for name, action in fd_actions.items() if holds(action, facts)}
+        ours = {step.label: step for step in variant_steps(actions, variant, grounding, state)}
+        assert set(ours) == fd_applicable, f"state {number}: {sorted(set(ours) ^ fd_applicable)[:6]}"
+        for name, step in ours.items():
+            after = apply(problem, state, step)
+            assert set(pddl.state_facts(problem, after, variant)) == successor(fd_actions[name], facts), name
+            specs_seen.add(step.action.schema.spec)
+    assert {"insert", "traverse", "traverse_vertical", "place_ceiling", "traverse_horizontal"} <= specs_seen
+
+
+def test_random_plans_never_break_the_global_rules(make_problem, paper_specs):
+    """Local preconditions imply the global rules: checked independently after every step."""
+    problem = make_problem(WORLD.replace("robots: 3", "robots: 8"))
+    actions = lifted_actions(paper_specs, VARIANTS["caco"])
+    grounding = ground(problem, tuple(a.schema for a in actions))
+    rng = random.Random(2024)
+    steps_taken = 0
+    for _ in range(200):
+        state = initial_state(problem)
+        for _ in range(40):
+            choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
+            if not choices:
+                break
+            state = apply(problem, state, rng.choice(choices), check=False)
+            assert check_global(problem, state) is None
+            steps_taken += 1
+    assert steps_taken > 2000
+
+
+def test_global_check_catches_a_disconnected_robot(make_problem):
+    from inchworm.simulator import Robot, State
+
+    problem = make_problem(WORLD)
+    floating = Robot("r1", ((0, 3, 4), (1, 3, 4), (2, 3, 4), (3, 3, 4)), False)
+    state = State(initial_state(problem).robots + (floating,), ())
+    assert "not connected" in check_global(problem, state)
