@@ -24,6 +24,7 @@ SEARCHES: dict[str, tuple[list[str], list[str]]] = {  # (driver options, search 
 _SOLVED = {0, 1, 2, 3}
 _UNSOLVABLE = {10, 11, 12, 13}
 _LIMIT = {20, 21, 22, 23, 24}
+_CPU_LIMIT_SIGNAL = {256 - 24, -24}  # a component killed by SIGXCPU when the time limit strikes
 
 
 def driver_path() -> Path:
@@ -69,6 +70,8 @@ def run_planner(inputs: list[Path], search: str, time_limit: float | None = None
             return PlannerResult([ln for ln in lines if ln and not ln.startswith(";")], code, seconds, log)
     if code in _UNSOLVABLE:
         return PlannerResult(None, code, seconds, log)
+    if code in _CPU_LIMIT_SIGNAL:
+        code = 23
     if code in _LIMIT:
         raise PlannerError(f"Fast Downward reached its {'time' if code in (21, 23) else 'memory'} limit "
                            f"after {seconds:.1f} s", ExitCode.LIMIT)

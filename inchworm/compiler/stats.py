@@ -1,0 +1,111 @@
+"""Sizes of a compiled task, next to the paper's state-size equations (1a)-(1d)."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from inchworm.compiler import pddl
+from inchworm.compiler.variants import LiftedAction, Variant
+from inchworm.model.geometry import ROBOT_LENGTH
+from inchworm.model.grounding import ground
+from inchworm.model.problem import Problem
+from inchworm.planner.translator import SasSummary, run_translator, summarize_sas
+
+
+def paper_state_bits(variant: Variant, gs: int) -> int:
+    """The paper's M for grid size GS with GS robots: equations (1a)-(1d)."""
+    orientations = 3 if variant.canonical else 6
+    per_robot = 1 if variant.countable else gs
+    return 2 * gs**3 + orientations * (gs**2 * (gs - 3)) * per_robot + gs + 1
+
+
+def pose_count(size: tuple[int, int, int]) -> int:
+    """Canonical poses that fit in the grid: the at_robot facts of one robot."""
+    total = 0
+    for axis in range(3):
+        extent = [size[0], size[1], size[2]]
+        extent[axis] -= ROBOT_LENGTH - 1
+        total += max(0, extent[0]) * max(0, extent[1]) * max(0, extent[2])
+    return total
+
+
+def fact_bits(problem: Problem, variant: Variant) -> int:
+    """One bit per fluent ground fact, the paper's accounting: dyn_at and supported per point,
+    at_robot per pose (per robot, for agents), the robot counter, and the goal axiom."""
+    X, Y, Z = problem.size
+    poses = pose_count(problem.size) * (1 if variant.canonical else 2)
+    robots = problem.robots
+    at_robot = poses if variant.countable else poses * robots
+    outside = robots + 1 if variant.countable else robots
+    axiom = 1 if problem.goal.reach is not None else 0
+    return 2 * X * Y * Z + at_robot + outside + axiom
+
+
+def grounded_operators(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> int:
+    """Ground operators from inchworm's grounding: every geometric fit, before reachability pruning."""
+    grounding = ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
+    fits = dict(zip(grounding.schemas, (len(o) for o in grounding.origins)))
+    total = 0
+    for action in actions:
+        count = fits[action.schema]
+        total += count * problem.robots if (action.schema.draws_robot or not variant.countable) else count
+    return total
+
+
+def _fdr_summary(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> SasSummary | None:
+    try:
+        from inchworm.compiler.fdr import fdr_text
+    except ImportError:
+        return None
+    with tempfile.TemporaryDirectory() as work:
+        path = Path(work) / "output.sas"
+        path.write_text(fdr_text(problem, actions, variant))
+        return summarize_sas(path)
+
+
+def task_stats(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
+               translator: bool = False) -> dict:
+    X, Y, Z = problem.size
+    cubic = X == Y == Z
+    stats: dict = {
+        "variant": variant.name,
+        "grid": [X, Y, Z],
+        "robots": problem.robots,
+        "lifted_operators": len(actions),
+        "grounded_operators": grounded_operators(problem, actions, variant),
+        "grounded_operators_source": "inchworm grounding: every geometric fit, before reachability pruning",
+        "fact_bits": fact_bits(problem, variant),
+        "paper_state_bits": paper_state_bits(variant, X) if cubic and problem.robots == X else None,
+    }
+    fdr = _fdr_summary(problem, actions, variant)
+    if fdr is not None:
+        stats.update({
+            "state_variables": fdr.variables,
+            "state_bits": fdr.state_bits,
+            "state_source": "inchworm's direct FDR (multi-valued, unreachable parts pruned)",
+            "fdr_operators": fdr.operators,
+            "fdr_facts": fdr.facts,
+        })
+    else:
+        stats.update({"state_variables": stats["fact_bits"], "state_bits": stats["fact_bits"],
+                      "state_source": "binary fact encoding of the PDDL task"})
+    if translator:
+        with tempfile.TemporaryDirectory() as work:
+            domain = Path(work) / "domain.pddl"
+            task = Path(work) / "problem.pddl"
+            domain.write_text(pddl.domain_text(actions, variant))
+            task.write_text(pddl.problem_text(problem, variant))
+            run = run_translator(domain, task)
+        stats["translator_status"] = run.status
+        stats["translator_seconds"] = round(run.seconds, 3)
+        stats["translator_peak_mb"] = round(run.peak_mb, 1)
+        if run.summary is not None:
+            stats.update({
+                "translator_operators": run.summary.operators,
+                "translator_variables": run.summary.variables,
+                "translator_facts": run.summary.facts,
+                "translator_state_bits": run.summary.state_bits,
+                "translator_axioms": run.summary.axioms,
+            })
+    return stats
