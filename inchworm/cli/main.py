@@ -139,6 +139,21 @@ def cmd_actions(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def cmd_draw(args: argparse.Namespace) -> int:
+    from inchworm.dsl.drawing import draw_all
+
+    specs = load_actions(tuple(args.actions))
+    if args.names:
+        known = {s.name for s in specs}
+        unknown = [n for n in args.names if n not in known]
+        if unknown:
+            print(f"{unknown[0]}:1:1: no such action in the packs given", file=sys.stderr)
+            return ExitCode.BAD_INPUT
+        specs = tuple(s for s in specs if s.name in args.names)
+    print(draw_all(specs))
+    return ExitCode.OK
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from inchworm.viewer.command import view
 
@@ -190,6 +205,10 @@ def build_parser() -> argparse.ArgumentParser:
     listing = actions_commands.add_parser("list")
     listing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
     listing.set_defaults(run=cmd_actions)
+    drawing = actions_commands.add_parser("draw", help="draw actions cell by cell (Markdown)")
+    drawing.add_argument("names", nargs="*", metavar="ACTION")
+    drawing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    drawing.set_defaults(run=cmd_draw)
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)
