@@ -68,6 +68,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     task = Task.load(args)
     outdir = Path(args.output)
+    (outdir / "plan.txt").unlink(missing_ok=True)  # never leave an old plan looking like this run's
     domain, problem = _write_pddl(task, outdir)
     if args.via == "fdr":
         inputs = [_write_fdr(task, outdir / "output.sas")]

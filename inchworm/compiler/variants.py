@@ -73,9 +73,10 @@ def _rep(cells: tuple[Cell, ...], reverse: bool | None) -> tuple[Cell, str]:
 def lifted_actions(specs: tuple[ActionSpec, ...], variant: Variant) -> tuple[LiftedAction, ...]:
     schemas = build_schemas(specs)
     if variant.canonical:
-        return tuple(LiftedAction(s, None) for s in canonical_schemas(schemas))
-    actions: list[LiftedAction] = []
-    for schema in schemas:
-        reps = (False,) if schema.draws_robot else (False, True)
-        actions.extend(LiftedAction(schema, r) for r in reps)
+        actions = [LiftedAction(s, None) for s in canonical_schemas(schemas)]
+    else:
+        actions = [LiftedAction(s, r) for s in schemas for r in ((False,) if s.draws_robot else (False, True))]
+    names = [a.name for a in actions]
+    if len(set(names)) != len(names):
+        raise AssertionError(f"two lifted actions share a name in variant {variant.name}")
     return tuple(actions)
