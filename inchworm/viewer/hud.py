@@ -1,0 +1,79 @@
+"""Text and legend panels rendered to PNG with Pillow, shown as textured planes in front of the camera.
+
+The panels are ordinary meshcat objects, so they appear the same on the live server and in
+the static page, and the step label changes with the animation like any other object.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+from PIL import Image, ImageDraw, ImageFont
+
+from inchworm.viewer.palette import Style
+
+TEXT_RGB = (31, 35, 40)
+PANEL_RGBA = (255, 255, 255, 215)
+FONT_SIZE = 22
+PAD = 10
+ROW_GAP = 6
+
+
+@dataclass(frozen=True)
+class Panel:
+    png: bytes
+    width: int  # pixels
+    height: int
+
+
+@lru_cache(maxsize=4)
+def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
+    return ImageFont.load_default(size=size)
+
+
+def _png(image: Image.Image) -> Panel:
+    buffer = io.BytesIO()
+    image.save(buffer, format="PNG")
+    return Panel(buffer.getvalue(), image.width, image.height)
+
+
+def _canvas(width: int, height: int) -> tuple[Image.Image, ImageDraw.ImageDraw]:
+    image = Image.new("RGBA", (width, height), (0, 0, 0, 0))
+    draw = ImageDraw.Draw(image)
+    draw.rounded_rectangle((0, 0, width - 1, height - 1), radius=8, fill=PANEL_RGBA)
+    return image, draw
+
+
+def text_panel(lines: Sequence[str], size: int = FONT_SIZE) -> Panel:
+    """Lines of text on a rounded, slightly translucent white panel."""
+    font = _font(size)
+    line_height = size + ROW_GAP
+    width = max(int(font.getlength(line)) for line in lines) + 2 * PAD
+    image, draw = _canvas(width, line_height * len(lines) - ROW_GAP + 2 * PAD)
+    for row, line in enumerate(lines):
+        draw.text((PAD, PAD + row * line_height), line, font=font, fill=TEXT_RGB)
+    return _png(image)
+
+
+def legend_panel(styles: Sequence[Style], columns: int = 4, size: int = FONT_SIZE - 4) -> Panel:
+    """A colour swatch and the name of each style, in rows of ``columns`` entries."""
+    font = _font(size)
+    swatch = size
+    cell = max(int(font.getlength(s.label)) for s in styles) + swatch + 3 * PAD
+    rows = -(-len(styles) // columns)
+    line_height = size + ROW_GAP
+    image, draw = _canvas(cell * min(columns, len(styles)) + PAD, rows * line_height - ROW_GAP + 2 * PAD)
+    for index, style in enumerate(styles):
+        x = PAD + (index % columns) * cell
+        y = PAD + (index // columns) * line_height
+        colour = tuple(round(255 * c) for c in style.rgb)
+        box = (x, y + 1, x + swatch, y + swatch)
+        if style.lines:
+            draw.rectangle(box, outline=(*colour, 255), width=3)
+        else:
+            draw.rectangle(box, fill=(*colour, round(255 * max(style.opacity, 0.45))), outline=(60, 60, 60, 255))
+        draw.text((x + swatch + PAD, y), style.label, font=font, fill=TEXT_RGB)
+    return _png(image)

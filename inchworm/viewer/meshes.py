@@ -1,0 +1,173 @@
+"""Geometry of the lattice as plain trimesh meshes and line segments, in lattice units.
+
+A connector point ``(x, y, z)`` is the centre of a unit cell; a robot is four connector
+cubes joined by three short bridges, with connector 1 drawn as a separate cube so its end
+can be coloured. Every function takes arrays of cells and returns one merged mesh (or an
+``(n, 2, 3)`` array of segments), so a whole state costs a handful of buffers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import trimesh
+
+from inchworm.model.geometry import DIRECTIONS, ROBOT_LENGTH, Cell, Pose, add
+from inchworm.viewer import palette
+
+CONNECTOR = 0.84  # edge of a connector cube; the gap between two cubes is 1 - CONNECTOR
+BRIDGE = 0.6  # cross-section of the bridge joining two connectors of one robot
+
+_UNIT = trimesh.creation.box()
+_BOX_VERTICES = np.asarray(_UNIT.vertices, dtype=float)
+_BOX_FACES = np.asarray(_UNIT.faces, dtype=np.int64)
+
+
+def empty() -> trimesh.Trimesh:
+    return trimesh.Trimesh(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), process=False)
+
+
+def boxes(centres: np.ndarray, extents: np.ndarray) -> trimesh.Trimesh:
+    """Axis-aligned boxes, one per row of ``centres`` (n, 3) and ``extents`` (n, 3) or (3,)."""
+    centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+    if len(centres) == 0:
+        return empty()
+    extents = np.broadcast_to(np.asarray(extents, dtype=float), centres.shape)
+    vertices = _BOX_VERTICES[None] * extents[:, None] + centres[:, None]
+    faces = _BOX_FACES[None] + 8 * np.arange(len(centres))[:, None, None]
+    return trimesh.Trimesh(vertices.reshape(-1, 3), faces.reshape(-1, 3), process=False)
+
+
+def merge(meshes: Iterable[trimesh.Trimesh]) -> trimesh.Trimesh:
+    parts = [m for m in meshes if len(m.faces)]
+    if not parts:
+        return empty()
+    vertices = np.concatenate([m.vertices for m in parts])
+    offsets = np.cumsum([0] + [len(m.vertices) for m in parts[:-1]])
+    faces = np.concatenate([m.faces + o for m, o in zip(parts, offsets)])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def _bars(robots: Sequence[Sequence[Cell]]) -> np.ndarray:
+    return np.asarray(robots, dtype=float).reshape(-1, ROBOT_LENGTH, 3)
+
+
+def robot_bodies(robots: Sequence[Sequence[Cell]]) -> trimesh.Trimesh:
+    """Connectors 2 to 4 of each robot and the three bridges; cells are given connector 1 first."""
+    bars = _bars(robots)
+    if len(bars) == 0:
+        return empty()
+    cubes = boxes(bars[:, 1:].reshape(-1, 3), (CONNECTOR,) * 3)
+    middles = (bars[:, 1:] + bars[:, :-1]) / 2
+    along = np.abs(bars[:, 1:] - bars[:, :-1])
+    bridge = along * (1 - CONNECTOR) + (1 - along) * BRIDGE
+    return merge([cubes, boxes(middles.reshape(-1, 3), bridge.reshape(-1, 3))])
+
+
+def robot_heads(robots: Sequence[Sequence[Cell]]) -> trimesh.Trimesh:
+    """The cube of connector 1 of each robot: it marks which end the robot's orientation starts at."""
+    bars = _bars(robots)
+    return boxes(bars[:, 0], (CONNECTOR,) * 3)
+
+
+def robot_volume() -> float:
+    """The volume of one robot as drawn: four connector cubes and three bridges."""
+    return ROBOT_LENGTH * CONNECTOR**3 + (ROBOT_LENGTH - 1) * (1 - CONNECTOR) * BRIDGE**2
+
+
+def robots_mesh(robots: Sequence[Sequence[Cell]]) -> trimesh.Trimesh:
+    """Whole robots (or rails, which are drawn like robots) in one mesh."""
+    return merge([robot_bodies(robots), robot_heads(robots)])
+
+
+def cubes(cells: Iterable[Cell], edge: float) -> trimesh.Trimesh:
+    """A cube of ``edge`` centred on each cell."""
+    return boxes(np.asarray(list(cells), dtype=float).reshape(-1, 3), (edge,) * 3)
+
+
+def _pose_extents(poses: Iterable[Pose], thickness: float) -> tuple[np.ndarray, np.ndarray]:
+    poses = list(poses)
+    centres = np.array([np.mean(p.cells(), axis=0) for p in poses], dtype=float).reshape(-1, 3)
+    extents = np.full((len(poses), 3), thickness)
+    extents[np.arange(len(poses)), [p.axis for p in poses]] = ROBOT_LENGTH - (1 - thickness)
+    return centres, extents
+
+
+def pose_boxes(poses: Iterable[Pose], thickness: float) -> trimesh.Trimesh:
+    """One box around the four cells of each pose, ``thickness`` wide across the axis."""
+    return boxes(*_pose_extents(poses, thickness))
+
+
+def pose_edges(poses: Iterable[Pose], thickness: float) -> np.ndarray:
+    """The edges of ``pose_boxes`` as (12 n, 2, 3) segments."""
+    centres, extents = _pose_extents(poses, thickness)
+    edges = [wire_box(c - e / 2, c + e / 2) for c, e in zip(centres, extents)]
+    return np.concatenate(edges) if edges else np.zeros((0, 2, 3))
+
+
+def cell_surface(cells: Iterable[Cell]) -> trimesh.Trimesh:
+    """The outer faces of a set of unit cells: faces shared by two cells are left out."""
+    filled = set(cells)
+    quads: list[np.ndarray] = []
+    for direction in DIRECTIONS:
+        exposed = [c for c in filled if add(c, direction.vector) not in filled]
+        if not exposed:
+            continue
+        normal = np.array(direction.vector, dtype=float)
+        a, b = np.eye(3)[[axis for axis in range(3) if axis != direction.axis]]
+        square = (normal + np.array([-a - b, a - b, a + b, b - a])) / 2
+        if np.dot(np.cross(a, b), normal) < 0:
+            square = square[::-1]
+        quads.append(np.asarray(exposed, dtype=float)[:, None] + square[None])
+    if not quads:
+        return empty()
+    vertices = np.concatenate(quads).reshape(-1, 3)
+    base = 4 * np.arange(len(vertices) // 4)[:, None]
+    faces = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]])
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def box_corners(low: Sequence[float], high: Sequence[float]) -> np.ndarray:
+    """The 8 corners of an axis-aligned box; bit ``k`` of a corner's index picks ``high`` on axis ``k``."""
+    return np.array([[(low, high)[i >> k & 1][k] for k in range(3)] for i in range(8)], dtype=float)
+
+
+def wire_box(low: Sequence[float], high: Sequence[float]) -> np.ndarray:
+    """The 12 edges of an axis-aligned box as (12, 2, 3) segments."""
+    corners = box_corners(low, high)
+    edges = [(i, i | 1 << k) for i in range(8) for k in range(3) if not i >> k & 1]
+    return np.array([[corners[i], corners[j]] for i, j in edges])
+
+
+def grid_bounds(size: Sequence[int]) -> np.ndarray:
+    """The wire box around all connector points of a grid of ``size``."""
+    return wire_box([-0.5] * 3, [s - 0.5 for s in size])
+
+
+def floor_lines(size: Sequence[int]) -> np.ndarray:
+    """The cell lines of the floor ``z = -0.5`` under the grid."""
+    x_size, y_size = size[0], size[1]
+    xs = [[[x - 0.5, -0.5, -0.5], [x - 0.5, y_size - 0.5, -0.5]] for x in range(1, x_size)]
+    ys = [[[-0.5, y - 0.5, -0.5], [x_size - 0.5, y - 0.5, -0.5]] for y in range(1, y_size)]
+    return np.array(xs + ys, dtype=float).reshape(-1, 2, 3)
+
+
+def coloured(mesh: trimesh.Trimesh, rgb: Sequence[float]) -> trimesh.Trimesh:
+    """A copy of ``mesh`` with every face in one colour (components in 0..1)."""
+    result = mesh.copy()
+    if len(result.faces):
+        rgba = np.array([*(round(255 * c) for c in rgb), 255], dtype=np.uint8)
+        result.visual.face_colors = np.tile(rgba, (len(result.faces), 1))
+    return result
+
+
+def coloured_robots(structure: Sequence[Sequence[Cell]], transit: Sequence[Sequence[Cell]]) -> trimesh.Trimesh:
+    """Structure and transit robots in one mesh with face colours, connector 1 marked."""
+    parts = [
+        coloured(robot_bodies(structure), palette.STRUCTURE.rgb),
+        coloured(robot_bodies(transit), palette.TRANSIT.rgb),
+        coloured(robot_heads(list(structure) + list(transit)), palette.CONNECTOR1.rgb),
+    ]
+    parts = [p for p in parts if len(p.faces)]
+    return trimesh.util.concatenate(parts) if parts else empty()

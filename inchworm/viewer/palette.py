@@ -1,0 +1,38 @@
+"""The colour of every kind of thing the viewer draws, shared by the scene, legend and exports."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Style:
+    label: str
+    rgb: tuple[float, float, float]
+    opacity: float = 1.0
+    lines: bool = False  # drawn as line segments, not surfaces
+
+    @property
+    def hex(self) -> int:
+        r, g, b = (round(255 * c) for c in self.rgb)
+        return r << 16 | g << 8 | b
+
+
+def _rgb(value: int) -> tuple[float, float, float]:
+    return ((value >> 16 & 255) / 255, (value >> 8 & 255) / 255, (value & 255) / 255)
+
+
+STRUCTURE = Style("structure robot", _rgb(0xF08A1C))
+TRANSIT = Style("transit robot", _rgb(0x2F7BE8))
+CONNECTOR1 = Style("connector 1", _rgb(0x2A2A30))
+RAIL = Style("powered rail", _rgb(0x17803F))
+APERTURE = Style("aperture (entry pose)", _rgb(0x36C95A), lines=True)
+OBSTACLE = Style("obstacle", _rgb(0x6E747D), 0.5)
+GOAL_TARGET = Style("goal: reach target", _rgb(0xD7263D))
+GOAL_REACH = Style("goal: cells next to it", _rgb(0xD7263D), 0.3)
+GOAL_CELLS = Style("goal: cells and poses", _rgb(0x9B4DCA), 0.4)
+BOUNDS = Style("grid bounds", _rgb(0x3C4048), lines=True)
+FLOOR = Style("floor", _rgb(0xAEB4BD), lines=True)
+
+BACKGROUND_TOP = _rgb(0xF7F8FA)
+BACKGROUND_BOTTOM = _rgb(0xD5DAE1)

@@ -1,0 +1,303 @@
+"""The meshcat scene of a problem and its plan: static parts, robot layers, HUD panels, animation.
+
+States ``0..N`` (``N`` steps) are the animation's frames, one per second. Each robot
+appearance (same cells, same kind) lives for a span of states; spans are cut along a
+segment tree over ``0..N`` and the robots of each tree node are merged into one mesh per
+colour class. A state is then drawn by the nodes on one root-to-leaf path: at most
+``3 * (ceil(log2(N + 1)) + 1)`` robot buffers, and each robot is stored in
+``O(log N)`` nodes, so long plans with hundreds of robots stay small and fast. The
+animation only toggles the ``visible`` property of these buffers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import meshcat
+import meshcat.animation
+import meshcat.geometry as g
+import numpy as np
+import trimesh
+
+from inchworm.model.geometry import Cell
+from inchworm.model.problem import Problem
+from inchworm.simulator import State, goal_reached
+from inchworm.viewer import meshes, palette
+from inchworm.viewer.hud import Panel, legend_panel, text_panel
+from inchworm.viewer.palette import Style
+
+STEPS_PER_SECOND = 1
+ROOT = "/meshcat/inchworm"
+CAMERA = "/Cameras/default/rotated/<object>"
+HUD = CAMERA + "/inchworm_hud"
+SCENE_SIZE = 3.0  # the longest grid side, in meshcat units: the range meshcat's lights are made for
+VIEW_DIRECTION = (0.55, -1.0, 0.85)  # from the framed centre towards the camera, z up
+FOV = 50.0  # vertical field of view set on meshcat's camera (its default, 75, distorts a lot)
+HUD_DISTANCE = 0.05  # in front of the camera, nearer than any scene object (the near plane is 0.01)
+HUD_REFERENCE_HEIGHT = 800  # viewport pixels at which a panel pixel is one screen pixel
+HUD_MAX_WIDTH = 1000  # panels shrink to fit a viewport with aspect 1.25
+HUD_MARGIN = 12
+
+
+@dataclass(frozen=True)
+class Part:
+    """One merged mesh or set of line segments, visible in states ``frames`` (None: always)."""
+
+    path: str
+    style: Style
+    mesh: trimesh.Trimesh | None = None
+    segments: np.ndarray | None = None
+    frames: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class HudPart:
+    """A panel in front of the camera, its centre ``y_px`` pixels above the viewport's centre."""
+
+    path: str
+    panel: Panel
+    y_px: float
+    scale: float
+    frames: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    steps: int
+    parts: tuple[Part, ...]
+    hud: tuple[HudPart, ...]
+    titles: tuple[str, ...]  # one per state
+    target: tuple[float, float, float]  # lattice point the camera looks at (meshcat's orbit centre)
+    camera: tuple[float, float, float]  # camera position relative to the target, lattice units, z up
+    scale: float  # meshcat units per lattice unit
+
+    def visible(self, state: int) -> list[Part]:
+        return [p for p in self.parts if p.frames is None or p.frames[0] <= state <= p.frames[1]]
+
+
+def spans(states: Sequence[State]) -> list[tuple[tuple[Cell, ...], bool, int, int]]:
+    """Every robot appearance: (cells, structure, first state, last state)."""
+    result = []
+    open_: dict[tuple[tuple[Cell, ...], bool], int] = {}
+    for index, state in enumerate(states):
+        present = {(r.cells, r.structure) for r in state.robots}
+        for key in [k for k in open_ if k not in present]:
+            result.append((*key, open_.pop(key), index - 1))
+        for key in present:
+            open_.setdefault(key, index)
+    last = len(states) - 1
+    result.extend((*key, first, last) for key, first in open_.items())
+    return sorted(result, key=lambda s: (s[2], s[3], s[0]))
+
+
+def cover(first: int, last: int, low: int, high: int) -> list[tuple[int, int]]:
+    """The segment-tree nodes over ``low..high`` whose union is ``first..last``."""
+    if first <= low and high <= last:
+        return [(low, high)]
+    middle = (low + high) // 2
+    nodes = []
+    if first <= middle:
+        nodes += cover(first, last, low, middle)
+    if last > middle:
+        nodes += cover(first, last, middle + 1, high)
+    return nodes
+
+
+def robot_parts(states: Sequence[State]) -> list[Part]:
+    """The robots of every state, merged per segment-tree node and colour class."""
+    steps = len(states) - 1
+    layers: dict[tuple[int, int], dict[bool, list[tuple[Cell, ...]]]] = {}
+    for cells, structure, first, last in spans(states):
+        for node in cover(first, last, 0, steps):
+            layers.setdefault(node, {True: [], False: []})[structure].append(cells)
+    parts = []
+    for (low, high), kinds in sorted(layers.items()):
+        path = f"{ROOT}/robots/{low:04d}-{high:04d}"
+        for structure, style, name in ((True, palette.STRUCTURE, "structure"), (False, palette.TRANSIT, "transit")):
+            if kinds[structure]:
+                parts.append(Part(f"{path}/{name}", style, meshes.robot_bodies(kinds[structure]), frames=(low, high)))
+        heads = kinds[True] + kinds[False]
+        parts.append(Part(f"{path}/connector1", palette.CONNECTOR1, meshes.robot_heads(heads), frames=(low, high)))
+    return parts
+
+
+def world_parts(problem: Problem) -> list[Part]:
+    """What never changes: grid bounds and floor, rails, apertures, obstacles, the goal."""
+    rails = [a.rail() for a in problem.apertures]
+    goal = problem.goal
+    parts = [
+        Part(f"{ROOT}/world/bounds", palette.BOUNDS, segments=meshes.grid_bounds(problem.size)),
+        Part(f"{ROOT}/world/floor", palette.FLOOR, segments=meshes.floor_lines(problem.size)),
+        Part(f"{ROOT}/world/rails", palette.RAIL, meshes.robots_mesh(rails)),
+        Part(f"{ROOT}/world/apertures", palette.APERTURE, segments=meshes.pose_edges([a.pose for a in problem.apertures], 0.96)),
+    ]
+    if problem.obstacles:
+        parts.append(Part(f"{ROOT}/world/obstacles", palette.OBSTACLE, meshes.cell_surface(problem.obstacles)))
+    if goal.reach is not None:
+        target = trimesh.creation.icosphere(subdivisions=1, radius=0.32)
+        target.apply_translation(goal.reach)
+        parts.append(Part(f"{ROOT}/world/goal_target", palette.GOAL_TARGET, target))
+        parts.append(Part(f"{ROOT}/world/goal_reach", palette.GOAL_REACH, meshes.cubes(problem.reach_cells(), 0.36)))
+    if goal.occupied or goal.poses:
+        marks = meshes.merge([meshes.cubes(goal.occupied, 0.5), meshes.pose_boxes(goal.poses, 0.95)])
+        parts.append(Part(f"{ROOT}/world/goal_cells", palette.GOAL_CELLS, marks))
+    return parts
+
+
+def _framed_cells(problem: Problem, states: Sequence[State]) -> list[Cell]:
+    cells: list[Cell] = [c for s in states for r in s.robots for c in r.cells]
+    for aperture in problem.apertures:
+        cells += list(aperture.pose.cells()) + list(aperture.rail())
+    goal = problem.goal
+    cells += ([goal.reach] if goal.reach is not None else []) + list(goal.occupied)
+    cells += [c for p in goal.poses for c in p.cells()]
+    return cells or [(0, 0, 0), tuple(s - 1 for s in problem.size)]
+
+
+def _state_line(problem: Problem, state: State) -> str:
+    structure = sum(r.structure for r in state.robots)
+    line = f"{structure} structure · {len(state.robots) - structure} transit · {len(state.outside)} outside"
+    return line + (" · goal reached" if goal_reached(problem, state) else "")
+
+
+def _legend_styles(problem: Problem) -> list[Style]:
+    styles = [palette.STRUCTURE, palette.TRANSIT, palette.CONNECTOR1, palette.RAIL, palette.APERTURE]
+    if problem.obstacles:
+        styles.append(palette.OBSTACLE)
+    if problem.goal.reach is not None:
+        styles += [palette.GOAL_TARGET, palette.GOAL_REACH]
+    if problem.goal.occupied or problem.goal.poses:
+        styles.append(palette.GOAL_CELLS)
+    return styles + [palette.BOUNDS]
+
+
+def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequence[str]) -> tuple[list[HudPart], list[str]]:
+    """The legend and one label per state, stacked from the bottom of the view; and the page titles."""
+    steps = len(states) - 1
+    legend = legend_panel(_legend_styles(problem))
+    half = HUD_REFERENCE_HEIGHT / 2
+    legend_scale = min(1.0, HUD_MAX_WIDTH / legend.width)
+    legend_y = -half + HUD_MARGIN + legend.height * legend_scale / 2
+    parts = [HudPart(f"{HUD}/legend", legend, legend_y, legend_scale)]
+    label_bottom = legend_y + legend.height * legend_scale / 2 + HUD_MARGIN / 2
+    titles = []
+    for index, state in enumerate(states):
+        head = f"{name}: initial state" if index == 0 else f"{name}: step {index}/{steps}  {labels[index - 1]}"
+        panel = text_panel([head, _state_line(problem, state)])
+        scale = min(1.0, HUD_MAX_WIDTH / panel.width)
+        y = label_bottom + panel.height * scale / 2
+        frames = (index, index) if steps else None
+        parts.append(HudPart(f"{HUD}/labels/{index:04d}", panel, y, scale, frames))
+        titles.append(f"inchworm · {head}")
+    return parts, titles
+
+
+def frame_camera(cells: np.ndarray, hud_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """The target and camera offset that show every cell above the HUD band of the view.
+
+    The view direction is fixed; the distance is the smallest at which each corner of the
+    cells' box projects inside the view (aspect 1.25 or wider), and the target is lowered so
+    the box sits in the part of the view the HUD leaves free.
+    """
+    low, high = cells.min(axis=0) - 0.5, cells.max(axis=0) + 0.5
+    centre = (low + high) / 2
+    back = np.array(VIEW_DIRECTION) / np.linalg.norm(VIEW_DIRECTION)
+    forward = -back
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    corners = meshes.box_corners(low, high) - centre
+    tan_v = math.tan(math.radians(FOV / 2))
+    tan_h = tan_v * 1.25
+    free = (1 - hud_fraction) * 0.92
+    depth = corners @ forward
+    distance = float(max(np.max(np.abs(corners @ right) / tan_h - depth),
+                         np.max(np.abs(corners @ up) / (tan_v * free) - depth), 1.0))
+    target = centre - up * hud_fraction * tan_v * distance
+    return target, back * distance
+
+
+def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str]) -> Scene:
+    """Everything to draw for ``states`` (the initial state first) reached by the steps ``labels``."""
+    name = Path(problem.path).name
+    hud, titles = hud_parts(name, problem, states, labels)
+    top = max(p.y_px + p.panel.height * p.scale / 2 for p in hud) + HUD_REFERENCE_HEIGHT / 2
+    target, camera = frame_camera(np.array(_framed_cells(problem, states), dtype=float), top / HUD_REFERENCE_HEIGHT)
+    parts = world_parts(problem) + robot_parts(states)
+    return Scene(name, len(states) - 1, tuple(parts), tuple(hud), tuple(titles),
+                 tuple(float(c) for c in target), tuple(float(c) for c in camera), SCENE_SIZE / max(problem.size))
+
+
+def _material(style: Style) -> g.Material:
+    translucent = style.opacity < 1
+    return g.MeshPhongMaterial(color=style.hex, opacity=style.opacity, transparent=translucent,
+                               depthWrite=not translucent, flatShading=True, shininess=20)
+
+
+def _keys(frames: tuple[int, int], steps: int) -> list[tuple[int, bool]]:
+    first, last = frames
+    times = sorted({t for t in (0, first, last + 1, steps) if 0 <= t <= steps})
+    return [(t, first <= t <= last) for t in times]
+
+
+def camera_position(scene: Scene) -> list[float]:
+    """Where the camera stands in meshcat's camera frame (y up), the target being the origin."""
+    x, y, z = (c * scene.scale for c in scene.camera)
+    return [x, z, -y]
+
+
+def _hud_unit() -> float:
+    """The length, at HUD_DISTANCE in front of the camera, that one reference pixel spans."""
+    return 2 * HUD_DISTANCE * math.tan(math.radians(FOV / 2)) / HUD_REFERENCE_HEIGHT
+
+
+def _hud_object(part: HudPart) -> g.Mesh:
+    unit = _hud_unit()
+    size = [part.panel.width * part.scale * unit, part.panel.height * part.scale * unit, 1e-6]
+    texture = g.ImageTexture(g.PngImage(part.panel.png), wrap=[1001, 1001])
+    material = g.MeshBasicMaterial(map=texture, transparent=True, side=0, depthTest=False, depthWrite=False)
+    return g.Mesh(g.Box(size), material)
+
+
+def draw(vis: meshcat.Visualizer, scene: Scene) -> None:
+    """Send the scene and its animation to a meshcat server."""
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+    vis["/Background"].set_property("top_color", list(palette.BACKGROUND_TOP))
+    vis["/Background"].set_property("bottom_color", list(palette.BACKGROUND_BOTTOM))
+    transform = np.diag([scene.scale] * 3 + [1.0])
+    transform[:3, 3] = -scene.scale * np.array(scene.target)
+    vis[ROOT].set_transform(transform)
+    for part in scene.parts:
+        if part.segments is not None:
+            points = part.segments.reshape(-1, 3).T.astype(np.float32)
+            vis[part.path].set_object(g.LineSegments(g.PointsGeometry(points), g.LineBasicMaterial(color=part.style.hex)))
+        elif part.mesh is not None and len(part.mesh.faces):
+            geometry = g.TriangularMeshGeometry(part.mesh.vertices, part.mesh.faces)
+            vis[part.path].set_object(geometry, _material(part.style))
+    vis[CAMERA].set_property("fov", FOV)
+    vis[CAMERA].set_property("position", camera_position(scene))
+    for part in scene.hud:
+        vis[part.path].set_object(_hud_object(part))
+        vis[part.path].set_transform(_translation([0.0, part.y_px * _hud_unit(), -HUD_DISTANCE]))
+    # The animation alone sets ``visible`` on these nodes: three.js's mixer writes a value only
+    # when it changes, so any other write (meshcat replays the animation first) would stick.
+    animated = [(p.path, p.frames) for p in scene.parts if p.frames is not None]
+    animated += [(p.path, p.frames) for p in scene.hud if p.frames is not None]
+    if scene.steps:
+        animation = meshcat.animation.Animation(default_framerate=STEPS_PER_SECOND)
+        for path, frames in animated:
+            for time, value in _keys(frames, scene.steps):
+                with animation.at_frame(vis, time) as frame:
+                    frame[path].set_property("visible", "boolean", value)
+        vis.set_animation(animation, play=True, repetitions=1)
+
+
+def _translation(offset: Sequence[float]) -> np.ndarray:
+    matrix = np.eye(4)
+    matrix[:3, 3] = offset
+    return matrix
