@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from inchworm.dsl.expressions import AXES
@@ -48,7 +49,7 @@ class Problem:
     def inside(self, cell: Cell) -> bool:
         return all(0 <= cell[i] < self.size[i] for i in range(3))
 
-    @property
+    @cached_property
     def anchors(self) -> frozenset[Cell]:
         """The rails' powered connectors: static, always supported, never free."""
         return frozenset(c for a in self.apertures for c in a.rail())

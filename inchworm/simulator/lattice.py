@@ -63,6 +63,17 @@ def _fmt(cell: Cell) -> str:
     return f"({cell[0]},{cell[1]},{cell[2]})"
 
 
+def _environment(problem: Problem, cell: Cell) -> str:
+    """Why no robot may stand on ``cell`` whatever the robots do, or '' when one may."""
+    if not problem.inside(cell):
+        return "outside the grid"
+    if cell in problem.obstacles:
+        return "an obstacle"
+    if cell in problem.anchors:
+        return "an aperture's rail"
+    return ""
+
+
 def local_failure(problem: Problem, state: State, step: Step, occupancy: dict[Cell, Robot] | None = None) -> str | None:
     """Why the step's local preconditions fail in ``state``, or None when it applies."""
     action = step.action
@@ -86,12 +97,9 @@ def local_failure(problem: Problem, state: State, step: Step, occupancy: dict[Ce
         if mover.structure:
             return f"the robot at {action.before_pose} is part of the structure and cannot move"
     for cell in action.free:
-        if not problem.inside(cell):
-            return f"cell {_fmt(cell)} is outside the grid"
-        if cell in problem.obstacles:
-            return f"cell {_fmt(cell)} is an obstacle"
-        if cell in anchors:
-            return f"cell {_fmt(cell)} is an aperture's rail"
+        blocked = _environment(problem, cell)
+        if blocked:
+            return f"cell {_fmt(cell)} is {blocked}"
         if cell in occupancy:
             return f"cell {_fmt(cell)} is occupied by robot {occupancy[cell].name}"
     for cell in action.supported:
@@ -144,12 +152,9 @@ def check_global(problem: Problem, state: State) -> str | None:
         if not is_bar(robot.cells):
             return f"robot {robot.name} is not four consecutive connectors"
         for cell in robot.cells:
-            if not problem.inside(cell):
-                return f"robot {robot.name} reaches {_fmt(cell)}, outside the grid"
-            if cell in problem.obstacles:
-                return f"robot {robot.name} collides with an obstacle at {_fmt(cell)}"
-            if cell in anchors:
-                return f"robot {robot.name} collides with a rail at {_fmt(cell)}"
+            blocked = _environment(problem, cell)
+            if blocked:
+                return f"robot {robot.name} meets {_fmt(cell)}, which is {blocked}"
             if cell in seen:
                 return f"robots {seen[cell]} and {robot.name} overlap at {_fmt(cell)}"
             seen[cell] = robot.name
