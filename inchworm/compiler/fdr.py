@@ -1,0 +1,540 @@
+"""Fast Downward's input (``output.sas``, version 3) written straight from the grounding.
+
+The encoding (docs/fdr.md): one variable per cell that may change, with the values it may
+take of empty / transit connector / structure connector; one binary ``at_robot`` variable
+per pose that some move starts from or a goal names (countable variants) or one variable
+per robot whose values are ``outside`` and the poses it may take (agent variants); the
+robot counter as one variable with N+1 values. Derived variables stand for disjunctions (a
+connector of either kind, the reach goal, a goal pose held from either end or by any robot).
+Only what relaxed reachability reaches is written. Operators are formatted per lifted
+action: every line of a block is looked up in a table of strings indexed by cell or pose,
+and a chunk of blocks is joined at once.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import TextIO
+
+import numpy as np
+
+from inchworm.compiler.naming import Signature, coord_name, count_name
+from inchworm.compiler.reachability import ORIGIN, Layout, Reach, angle_names, relaxed_reach
+from inchworm.compiler.variants import DIRECTED_ANGLES, LiftedAction, Variant
+from inchworm.model.geometry import Direction, Pose
+from inchworm.model.problem import Problem
+from inchworm.simulator import robot_names
+
+CHUNK = 1 << 15
+HEADER = "begin_version\n3\nend_version\nbegin_metric\n0\nend_metric\n"
+Fact = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class FdrStats:
+    variables: int
+    derived: int
+    facts: int
+    operators: int
+    axioms: int
+    layers: int  # of the relaxed exploration
+
+    def as_dict(self) -> dict[str, int]:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A derived variable, true when any of its conditions holds (one axiom each)."""
+
+    name: str
+    conditions: tuple[Fact, ...]
+
+
+@dataclass(frozen=True)
+class Encoding:
+    """Variable numbering: robot counter or robots, cells, poses, derived variables."""
+
+    problem: Problem
+    variant: Variant
+    reach: Reach
+    heads: int  # the counter variable (countable, robots > 0) or one variable per robot
+    cells: np.ndarray  # padded flat indices of the cells with a variable, in variable order
+    cell_var: np.ndarray  # per padded cell: its variable, or -1 when it never changes
+    transit_value: np.ndarray  # per cell: the value 'transit connector', or -1
+    structure_value: np.ndarray
+    poses: np.ndarray  # pose indices with a binary variable (countable) or a value (agents)
+    pose_id: np.ndarray  # per pose: its variable (countable) or its value in every robot's variable, or -1
+    connector_var: np.ndarray  # per cell: derived 'a connector of either kind', or -1
+    derived: tuple[Derived, ...]
+    goal: tuple[Fact, ...] | None  # None: the goal can never hold
+
+    @property
+    def agents(self) -> bool:
+        return not self.variant.countable
+
+    @property
+    def first_derived(self) -> int:
+        return self.heads + len(self.cells) + (0 if self.agents else len(self.poses))
+
+    @property
+    def variables(self) -> int:
+        return self.first_derived + len(self.derived)
+
+    @property
+    def facts(self) -> int:
+        """The sum of the variables' domain sizes."""
+        counter = self.problem.robots + 1 if self.heads and not self.agents else 0
+        poses = self.heads * (1 + len(self.poses)) if self.agents else 2 * len(self.poses)
+        cells = len(self.cells) + int((self.transit_value[self.cells] >= 0).sum())
+        cells += int((self.structure_value[self.cells] >= 0).sum())
+        return counter + poses + cells + 2 * len(self.derived)
+
+
+def _pose_reps(pose: Pose, variant: Variant) -> list[tuple[tuple[int, int, int], int]]:
+    """How at_robot names a robot lying at a canonical pose: (cell, angle index) per end."""
+    if variant.canonical:
+        return [(pose.origin, pose.axis)]
+    angles = angle_names(variant)
+    cells = pose.cells()
+    return [(cells[0], angles.index(DIRECTED_ANGLES[Direction(pose.axis, 1)])),
+            (cells[3], angles.index(DIRECTED_ANGLES[Direction(pose.axis, -1)]))]
+
+
+@dataclass(frozen=True)
+class _Goal:
+    """Goal parts before numbering: each a list of alternatives, or True when it always holds."""
+
+    cells: tuple[tuple[str, int] | bool, ...]  # (name, padded cell) parts, or True
+    poses: tuple[tuple[str, tuple[int, ...]] | bool, ...]  # (name, pose indices) parts, or True
+
+    @staticmethod
+    def of(problem: Problem, reach: Reach, variant: Variant) -> _Goal:
+        space = reach.space
+        flat = lambda c: int(space.flat(np.array([c]))[0])  # noqa: E731
+        cells: list = []
+        goal = problem.goal
+        if goal.reach is not None:
+            targets = [flat(c) for c in problem.reach_cells()]
+            if any(reach.fixed[t] for t in targets):
+                cells.append(True)
+            else:
+                cells.append(("reach_goal()", tuple(targets)))
+        for cell in goal.occupied:
+            c = flat(cell)
+            cells.append(True if reach.fixed[c] else (f"occupied_goal({_args(cell)})", (c,)))
+        poses: list = []
+        for pose in goal.poses:
+            if pose in problem.structure:
+                poses.append(True)
+                continue
+            reps = tuple(flat(cell) * space.angles + angle for cell, angle in _pose_reps(pose, variant))
+            poses.append((f"pose_goal({_args(pose.origin)}, {'xyz'[pose.axis]})", reps))
+        return _Goal(tuple(cells), tuple(poses))
+
+    def pose_indices(self) -> list[int]:
+        return [p for part in self.poses if part is not True for p in part[1]]
+
+
+def _args(cell) -> str:
+    return ", ".join(coord_name(i, int(cell[i])) for i in range(3))
+
+
+def _many_args(coords: np.ndarray, size: tuple[int, int, int]) -> list[str]:
+    """``_args`` of every row of an (n, 3) coordinate array."""
+    names = [[coord_name(i, v) for v in range(size[i])] for i in range(3)]
+    xs, ys, zs = names
+    return [f"{xs[x]}, {ys[y]}, {zs[z]}" for x, y, z in coords.tolist()]
+
+
+def _relevant_poses(reach: Reach, goal: _Goal) -> np.ndarray:
+    """Poses some reachable move starts from, or a goal names."""
+    space = reach.space
+    relevant = np.zeros(space.poses, dtype=bool)
+    for layout, origins in zip(reach.layouts, reach.origins):
+        if layout.before is not None:
+            relevant[(origins + space.delta(layout.before[0])) * space.angles + layout.before[1]] = True
+    relevant[goal.pose_indices()] = True
+    return relevant
+
+
+def _connectors(reach: Reach, first: int, cell_var: np.ndarray, values: tuple[np.ndarray, np.ndarray]
+                ) -> tuple[np.ndarray, list[Derived]]:
+    """Derived 'a connector of either kind' for gripped cells that may hold both kinds."""
+    space = reach.space
+    var = np.full(space.cells, -1, dtype=np.int64)
+    gripped = [at + space.delta(o) for layout, at in zip(reach.layouts, reach.origins) for o in layout.occupied]
+    both = np.unique(np.concatenate(gripped)) if gripped else np.zeros(0, np.int64)
+    both = both[reach.transit[both] & reach.structure[both]]
+    var[both] = first + np.arange(len(both))
+    derived = [Derived(f"dyn_at({_args(cell)})", tuple((int(cell_var[c]), int(v[c])) for v in values))
+               for c, cell in zip(both.tolist(), space.coords(both).tolist())]
+    return var, derived
+
+
+def _goal_facts(goal: _Goal, enc: Encoding) -> tuple[tuple[Fact, ...] | None, list[Derived]]:
+    """The goal's facts, with a derived variable per part that has alternatives; None if it never holds."""
+    def cell_facts(c: int) -> list[Fact]:
+        v = int(enc.cell_var[c])
+        return [(v, int(x)) for x in (enc.transit_value[c], enc.structure_value[c]) if v >= 0 and x >= 0]
+
+    def pose_facts(p: int) -> list[Fact]:
+        if enc.pose_id[p] < 0:
+            return []
+        return [(r, int(enc.pose_id[p])) for r in range(enc.heads)] if enc.agents else [(int(enc.pose_id[p]), 1)]
+
+    facts: dict[int, int] = {}
+    derived: list[Derived] = []
+    possible = True
+    parts = [(part, cell_facts) for part in goal.cells] + [(part, pose_facts) for part in goal.poses]
+    for part, facts_of in parts:
+        if part is True:
+            continue
+        name, indices = part
+        alternatives = list(dict.fromkeys(f for i in indices for f in facts_of(i)))
+        if len(alternatives) > 1:
+            derived.append(Derived(name, tuple(alternatives)))
+            alternatives = [(enc.variables + len(derived) - 1, 1)]
+        for var, value in alternatives[:1]:
+            possible &= facts.setdefault(var, value) == value
+        possible &= bool(alternatives)
+    return (tuple(sorted(facts.items())) if possible else None), derived
+
+
+def encode(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> Encoding:
+    reach = relaxed_reach(problem, actions, variant)
+    space = reach.space
+    goal = _Goal.of(problem, reach, variant)
+    agents = not variant.countable
+    heads = problem.robots if agents else int(problem.robots > 0)
+    cells = np.flatnonzero(reach.transit | reach.structure)
+    cell_var = np.full(space.cells, -1, dtype=np.int64)
+    cell_var[cells] = heads + np.arange(len(cells))
+    values = (np.where(reach.transit, 1, -1), np.where(reach.structure, 1 + reach.transit, -1))
+    poses = np.flatnonzero(reach.poses if agents else reach.poses & _relevant_poses(reach, goal))
+    pose_id = np.full(space.poses, -1, dtype=np.int64)
+    pose_id[poses] = (1 if agents else heads + len(cells)) + np.arange(len(poses))
+    first_derived = heads + len(cells) + (0 if agents else len(poses))
+    connector_var, derived = _connectors(reach, first_derived, cell_var, values)
+    enc = Encoding(problem, variant, reach, heads, cells, cell_var, values[0], values[1], poses, pose_id,
+                   connector_var, tuple(derived), ())
+    facts, more = _goal_facts(goal, enc)
+    return replace(enc, derived=enc.derived + tuple(more), goal=facts)
+
+
+def _table(strings: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """A lookup table of lines with '' last (for cells or poses without one), and line counts."""
+    table = np.array(strings + [""], dtype=object)
+    has = np.array([1 if line else 0 for line in strings] + [0], dtype=np.int64)
+    return table, has
+
+
+def _ranks(size: int, index: np.ndarray) -> np.ndarray:
+    """Per cell or pose: its position in ``index``, or len(index) (the table's '' entry)."""
+    rank = np.full(size, len(index), dtype=np.int64)
+    rank[index] = np.arange(len(index))
+    return rank
+
+
+@dataclass(frozen=True)
+class _Lines:
+    """Every condition and effect line an operator may hold, by role, looked up by rank."""
+
+    enc: Encoding
+
+    @cached_property
+    def cell_rank(self) -> np.ndarray:
+        return _ranks(len(self.enc.cell_var), self.enc.cells)
+
+    @cached_property
+    def pose_rank(self) -> np.ndarray:
+        return _ranks(len(self.enc.pose_id), self.enc.poses)
+
+    def _cells(self, line) -> tuple[np.ndarray, np.ndarray]:
+        e = self.enc
+        rows = zip(e.cell_var[e.cells].tolist(), e.transit_value[e.cells].tolist(),
+                   e.structure_value[e.cells].tolist(), e.connector_var[e.cells].tolist())
+        return _table([line(v, t, s, d) for v, t, s, d in rows])
+
+    def _poses(self, line) -> tuple[np.ndarray, np.ndarray]:
+        return _table([line(v) for v in self.enc.pose_id[self.enc.poses].tolist()])
+
+    @cached_property
+    def empty(self):
+        return self._cells(lambda v, t, s, d: f"{v} 0\n")
+
+    @cached_property
+    def transit(self):
+        return self._cells(lambda v, t, s, d: f"{v} {t}\n" if t >= 0 else "")
+
+    @cached_property
+    def support(self):
+        return self._cells(lambda v, t, s, d: f"{v} {s}\n" if s >= 0 else "")
+
+    @cached_property
+    def connector(self):
+        return self._cells(lambda v, t, s, d: f"{d} 1\n" if d >= 0 else f"{v} {s if s >= 0 else t}\n")
+
+    @cached_property
+    def leave(self):
+        return self._cells(lambda v, t, s, d: f"0 {v} {t} 0\n" if t >= 0 else "")
+
+    @cached_property
+    def enter(self):
+        return self._cells(lambda v, t, s, d: f"0 {v} 0 {t}\n" if t >= 0 else "")
+
+    @cached_property
+    def place(self):
+        return self._cells(lambda v, t, s, d: f"0 {v} 0 {s}\n" if s >= 0 else "")
+
+    @cached_property
+    def settle(self):
+        return self._cells(lambda v, t, s, d: f"0 {v} {t} {s}\n" if t >= 0 and s >= 0 else "")
+
+    @cached_property
+    def pose_off(self):
+        return self._poses(lambda v: f"0 {v} 1 0\n")
+
+    @cached_property
+    def pose_on(self):
+        return self._poses(lambda v: f"0 {v} 0 1\n")
+
+    @cached_property
+    def value_space(self):
+        return self._poses(lambda v: f"{v} ")[0]
+
+    @cached_property
+    def value_line(self):
+        return self._poses(lambda v: f"{v}\n")[0]
+
+
+_NUMBERS = np.array([f"{i}\n" for i in range(256)], dtype=object)
+
+
+@dataclass
+class _Names:
+    """Ground action names ``name x.. y.. z..`` as in naming.Signature, from string tables."""
+
+    size: tuple[int, int, int]
+    chains: dict = field(default_factory=dict)
+
+    def chain(self, axis: int, length: int, end: str) -> np.ndarray:
+        """Per start coordinate: ``length`` consecutive coordinate names, then ``end``."""
+        key = (axis, length, end)
+        if key not in self.chains:
+            n = self.size[axis]
+            names = [coord_name(axis, v) for v in range(n + length)]
+            self.chains[key] = np.array([" ".join(names[v:v + length]) + end for v in range(n)], dtype=object)
+        return self.chains[key]
+
+
+@dataclass(frozen=True)
+class _Template:
+    """One lifted action's operator blocks: the fixed text and the slots each ground action fills."""
+
+    layout: Layout
+    head: str  # "begin_operator", then the action's name
+    chains: tuple[tuple[int, int, np.ndarray], ...]  # per axis: (axis, first offset, coordinate-name table)
+    robot: bool  # agent variants: a robot's name follows the action's, its variable changes
+    counted: bool  # countable insertions: the counter's values end the name, the counter changes
+    prevail: tuple[tuple[int, str], ...]  # (cell delta, line role), in variable order
+    effects: tuple[tuple[int, str], ...]  # (cell delta, line role)
+    poses: tuple[tuple[int, str], ...]  # (pose delta, line role)
+
+    @staticmethod
+    def of(layout: Layout, enc: Encoding, names: _Names) -> _Template:
+        space = enc.reach.space
+        d = space.delta
+        sig = Signature(layout.action, enc.agents)
+        ends = (" ", " ", " " if sig.counted else "\n")
+        chains = tuple((axis, r.start, names.chain(axis, len(r), ends[axis])) for axis, r in enumerate(sig.ranges))
+        prevail = [(d(c), "empty") for c in layout.free] + [(d(c), "support") for c in layout.supported]
+        prevail += [(d(c), "connector") for c in layout.occupied]
+        if ORIGIN in layout.stay and not layout.structure:
+            prevail.append((d(ORIGIN), "transit"))
+        effects = [(d(c), "leave") for c in layout.leave]
+        effects += [(d(c), "place" if layout.structure else "enter") for c in layout.enter]
+        if layout.structure:
+            effects += [(d(c), "settle") for c in layout.stay]
+        poses: list[tuple[int, str]] = []
+        if not enc.agents:
+            if layout.before is not None:
+                poses.append((d(layout.before[0]) * space.angles + layout.before[1], "pose_off"))
+            poses.append((d(layout.after[0]) * space.angles + layout.after[1], "pose_on"))
+        return _Template(layout, f"begin_operator\n{layout.action.name} ", chains, enc.agents, sig.counted,
+                         tuple(sorted(prevail)), tuple(sorted(effects)), tuple(sorted(poses)))
+
+
+@dataclass(frozen=True)
+class _Writer:
+    enc: Encoding
+    out: TextIO
+
+    @cached_property
+    def lines(self) -> _Lines:
+        return _Lines(self.enc)
+
+    @cached_property
+    def names(self) -> _Names:
+        return _Names(self.enc.problem.size)
+
+    @cached_property
+    def per_robot(self) -> tuple[np.ndarray, np.ndarray]:
+        """Agent variants, per robot index: its name in operator names, and its effect line's start."""
+        robots = range(self.enc.heads)
+        return (np.array([f"r{r + 1} " for r in robots], dtype=object),
+                np.array([f"0 {r} " for r in robots], dtype=object))
+
+    @cached_property
+    def per_count(self) -> tuple[np.ndarray, np.ndarray]:
+        """Countable insertions, per robots outside k: the name's end, and the counter's effect line."""
+        counts = range(self.enc.problem.robots + 1)
+        return (np.array([f"{count_name(k)} {count_name(k - 1)}\n" for k in counts], dtype=object),
+                np.array([f"0 0 {k} {k - 1}\n" for k in counts], dtype=object))
+
+    def extras(self, layout: Layout) -> np.ndarray | None:
+        """Robot indices (agents) or robots outside (countable insertions) to repeat each action for."""
+        if self.enc.agents:
+            return np.arange(self.enc.heads)
+        if layout.draws:
+            return np.arange(self.enc.problem.robots, 0, -1)
+        return None
+
+    def operator_count(self) -> int:
+        total = 0
+        for layout, origins in zip(self.enc.reach.layouts, self.enc.reach.origins):
+            extras = self.extras(layout)
+            total += len(origins) * (1 if extras is None else len(extras))
+        return total
+
+    def operators(self) -> None:
+        for layout, origins in zip(self.enc.reach.layouts, self.enc.reach.origins):
+            extras = self.extras(layout)
+            if extras is None:
+                at, extra = origins, None
+            else:
+                at, extra = np.repeat(origins, len(extras)), np.tile(extras, len(origins))
+            template = _Template.of(layout, self.enc, self.names)
+            for start in range(0, len(at), CHUNK):
+                self.block(template, at[start:start + CHUNK], None if extra is None else extra[start:start + CHUNK])
+
+    def _fill(self, slots: tuple[tuple[int, str], ...], ranks: np.ndarray, at: np.ndarray, count: np.ndarray
+               ) -> list[np.ndarray]:
+        rows = []
+        for delta, role in slots:
+            table, has = getattr(self.lines, role)
+            rank = ranks[at + delta]
+            rows.append(table[rank])
+            count += has[rank]
+        return rows
+
+    def block(self, t: _Template, at: np.ndarray, extra: np.ndarray | None) -> None:
+        """Write the operators of one template at these origins (and robots or counts)."""
+        space, lines = self.enc.reach.space, self.lines
+        coords = space.coords(at)
+        pieces: list = [t.head]
+        if t.robot:
+            pieces.append(self.per_robot[0][extra])
+        pieces += [table[coords[:, axis] + first] for axis, first, table in t.chains]
+        if t.counted:
+            pieces.append(self.per_count[0][extra])
+        count = np.zeros(len(at), dtype=np.int64)
+        rows = self._fill(t.prevail, lines.cell_rank, at, count)
+        pieces += [_NUMBERS[count]] + rows
+        count = np.zeros(len(at), dtype=np.int64)
+        rows = []
+        if t.robot:
+            rows.append(self.robot_effects(t.layout, at, extra))
+        elif t.counted:
+            rows.append(self.per_count[1][extra])
+        count += len(rows)
+        rows += self._fill(t.effects, lines.cell_rank, at, count)
+        rows += self._fill(t.poses, lines.pose_rank, at * space.angles, count)
+        pieces += [_NUMBERS[count]] + rows + ["1\nend_operator\n"]
+        matrix = np.empty((len(at), len(pieces)), dtype=object)
+        for j, piece in enumerate(pieces):
+            matrix[:, j] = piece
+        self.out.write("".join(matrix.ravel().tolist()))
+
+    def robot_effects(self, layout: Layout, at: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """Agent variants: the mover's variable goes from outside or its pose to its new pose."""
+        space, lines = self.enc.reach.space, self.lines
+        pose = lambda rep: lines.pose_rank[(at + space.delta(rep[0])) * space.angles + rep[1]]  # noqa: E731
+        before = "0 " if layout.before is None else lines.value_space[pose(layout.before)]
+        return self.per_robot[1][robots] + before + lines.value_line[pose(layout.after)]
+
+    def variables(self) -> None:
+        enc, space, problem = self.enc, self.enc.reach.space, self.enc.problem
+        out = self.out
+        out.write(f"{enc.variables}\n")
+        angles = angle_names(enc.variant)
+        pose_cells = _many_args(space.coords(enc.poses // space.angles), problem.size)
+        pose_args = [f"{c}, {angles[a]}" for c, a in zip(pose_cells, (enc.poses % space.angles).tolist())]
+        if enc.agents:
+            for r, robot in enumerate(robot_names(problem.robots)):
+                values = [f"Atom is_outside({robot})"] + [f"Atom at_robot({robot}, {a})" for a in pose_args]
+                out.write(_variable(r, -1, values))
+        elif enc.heads:
+            out.write(_variable(0, -1, [f"Atom is_outside({count_name(k)})" for k in range(problem.robots + 1)]))
+        rows = zip(_many_args(space.coords(enc.cells), problem.size), enc.transit_value[enc.cells].tolist(),
+                   enc.structure_value[enc.cells].tolist())
+        out.write("".join(
+            _variable(enc.heads + i, -1, [f"NegatedAtom dyn_at({c})"] + ([f"Atom dyn_at({c})"] if t >= 0 else [])
+                      + ([f"Atom supported({c})"] if s >= 0 else []))
+            for i, (c, t, s) in enumerate(rows)))
+        if not enc.agents:
+            base = enc.heads + len(enc.cells)
+            out.write("".join(_variable(base + i, -1, [f"NegatedAtom at_robot({a})", f"Atom at_robot({a})"])
+                              for i, a in enumerate(pose_args)))
+        for i, d in enumerate(enc.derived):
+            out.write(_variable(enc.first_derived + i, 0, [f"NegatedAtom {d.name}", f"Atom {d.name}"]))
+
+    def state(self) -> None:
+        enc = self.enc
+        values = ["0"] * enc.variables
+        if enc.heads and not enc.agents:
+            values[0] = str(enc.problem.robots)
+        self.out.write("begin_state\n" + "\n".join(values) + "\nend_state\n")
+
+    def axioms(self) -> int:
+        rules = [f"begin_rule\n1\n{var} {value}\n{self.enc.first_derived + i} 0 1\nend_rule\n"
+                 for i, d in enumerate(self.enc.derived) for var, value in d.conditions]
+        self.out.write(f"{len(rules)}\n" + "".join(rules))
+        return len(rules)
+
+
+def _variable(index: int, layer: int, values: list[str]) -> str:
+    return f"begin_variable\nvar{index}\n{layer}\n{len(values)}\n" + "\n".join(values) + "\nend_variable\n"
+
+
+def _trivial(out: TextIO, solvable: bool) -> FdrStats:
+    """A one-variable task, as the translator writes when the goal always or never holds."""
+    out.write(HEADER + "1\n" + _variable(0, -1, ["Atom dummy(val1)", "Atom dummy(val2)"]))
+    out.write(f"0\nbegin_state\n0\nend_state\nbegin_goal\n1\n0 {0 if solvable else 1}\nend_goal\n0\n0\n")
+    return FdrStats(1, 0, 2, 0, 0, 0)
+
+
+def write_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant, out: TextIO) -> FdrStats:
+    """Write the task to ``out``; returns its sizes."""
+    enc = encode(problem, actions, variant)
+    if enc.goal is None or not enc.goal:
+        return _trivial(out, solvable=enc.goal is not None)
+    writer = _Writer(enc, out)
+    out.write(HEADER)
+    writer.variables()
+    out.write("0\n")
+    writer.state()
+    out.write(f"begin_goal\n{len(enc.goal)}\n" + "".join(f"{v} {x}\n" for v, x in enc.goal) + "end_goal\n")
+    operators = writer.operator_count()
+    out.write(f"{operators}\n")
+    writer.operators()
+    axioms = writer.axioms()
+    return FdrStats(enc.variables, len(enc.derived), enc.facts, operators, axioms, enc.reach.layers)
+
+
+def fdr_text(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> str:
+    buffer = io.StringIO()
+    write_fdr(problem, actions, variant, buffer)
+    return buffer.getvalue()

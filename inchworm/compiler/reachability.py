@@ -1,0 +1,309 @@
+"""Relaxed (delete-free) reachability of the ground actions, vectorized per lifted action.
+
+Facts are cells that may hold a transit connector, cells an action may turn into
+structure, and poses an action may put a robot at (``at_robot`` of the variant). Rails and
+placed structure are ``fixed``: supported from the start and forever. Every ground action
+counts its preconditions not yet reached. When a fact is first reached, the actions it may
+enable are found by subtracting the precondition's offset from the fact's index (the grid
+is padded, so no offset wraps); those whose count drops to zero fire and add their effects.
+Actions and facts never reached are exactly what the FDR writer leaves out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant
+from inchworm.model.geometry import Cell
+from inchworm.model.grounding import WorldMasks, ground_origins
+from inchworm.model.problem import Problem
+
+ORIGIN: Cell = (0, 0, 0)
+
+
+def angle_names(variant: Variant) -> tuple[str, ...]:
+    return CANONICAL_ANGLES if variant.canonical else tuple(DIRECTED_ANGLES.values())
+
+
+@dataclass(frozen=True)
+class Space:
+    """Flat indices of cells in the padded grid, and of poses: cell index * angles + angle."""
+
+    size: tuple[int, int, int]
+    pad: int
+    angles: int
+
+    @cached_property
+    def shape(self) -> tuple[int, int, int]:
+        return (self.size[0] + 2 * self.pad, self.size[1] + 2 * self.pad, self.size[2] + 2 * self.pad)
+
+    @cached_property
+    def cells(self) -> int:
+        x, y, z = self.shape
+        return x * y * z
+
+    @property
+    def poses(self) -> int:
+        return self.cells * self.angles
+
+    def delta(self, offset: Cell) -> int:
+        _, y, z = self.shape
+        return (offset[0] * y + offset[1]) * z + offset[2]
+
+    def flat(self, cells: np.ndarray) -> np.ndarray:
+        """Padded flat indices of an (n, 3) array of grid coordinates."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 3) + self.pad
+        _, y, z = self.shape
+        return (c[:, 0] * y + c[:, 1]) * z + c[:, 2]
+
+    def coords(self, flat: np.ndarray) -> np.ndarray:
+        """Grid coordinates (n, 3) of padded flat indices."""
+        _, y, z = self.shape
+        xy, cz = np.divmod(np.asarray(flat, dtype=np.int64), z)
+        cx, cy = np.divmod(xy, y)
+        return np.stack([cx, cy, cz], axis=1) - self.pad
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The cells one lifted action reads and writes, by role, as offsets from its origin."""
+
+    action: LiftedAction
+    leave: tuple[Cell, ...]  # the mover's cells it leaves: transit -> empty
+    enter: tuple[Cell, ...]  # cells it enters: empty -> transit or structure
+    stay: tuple[Cell, ...]  # the mover's cells it keeps: transit -> structure when it becomes structure
+    free: tuple[Cell, ...]  # swept cells that must be empty and are not entered
+    supported: tuple[Cell, ...]
+    occupied: tuple[Cell, ...]  # gripped connectors of either kind (not also required supported)
+    before: tuple[Cell, int] | None  # the at_robot it needs: (offset, angle index); None for insertions
+    after: tuple[Cell, int]
+
+    @property
+    def draws(self) -> bool:
+        return self.action.schema.draws_robot
+
+    @property
+    def structure(self) -> bool:
+        return self.action.schema.becomes_structure
+
+    @property
+    def mover(self) -> tuple[Cell, ...]:
+        return self.action.schema.before
+
+    @staticmethod
+    def of(action: LiftedAction, angles: tuple[str, ...]) -> Layout | None:
+        """None when the action can never apply (it needs one of the mover's own cells free)."""
+        schema = action.schema
+        before, after = set(schema.before), set(schema.after)
+        if set(schema.free) & before:
+            return None
+        if schema.before and ORIGIN not in before:
+            raise ValueError(f"schema {schema.name}: the origin is not one of the mover's cells")
+        rep = action.before_rep()
+        after_rep = action.after_rep()
+        return Layout(
+            action=action,
+            leave=tuple(c for c in schema.before if c not in after),
+            enter=tuple(c for c in schema.after if c not in before),
+            stay=tuple(c for c in schema.before if c in after),
+            free=tuple(c for c in schema.free if c not in after),
+            supported=schema.supported,
+            occupied=tuple(c for c in schema.occupied if c not in set(schema.supported)),
+            before=None if rep is None else (rep[0], angles.index(rep[1])),
+            after=(after_rep[0], angles.index(after_rep[1])),
+        )
+
+    def offsets(self) -> tuple[Cell, ...]:
+        return self.mover + self.enter + self.free + self.supported + self.occupied
+
+
+@dataclass(frozen=True)
+class Reach:
+    """What relaxed exploration reaches: the ground actions per layout and the facts."""
+
+    space: Space
+    layouts: tuple[Layout, ...]
+    origins: tuple[np.ndarray, ...]  # per layout: sorted padded flat origins of the actions that may apply
+    fixed: np.ndarray  # cells: rails and placed structure
+    transit: np.ndarray  # cells that may hold a transit connector
+    structure: np.ndarray  # cells an action may turn into structure
+    poses: np.ndarray  # poses an action may put a robot at
+    layers: int
+
+    def count(self) -> int:
+        return int(sum(len(o) for o in self.origins))
+
+
+def _window(mask: np.ndarray, offset: Cell, space: Space) -> np.ndarray:
+    """``mask`` (padded, 3-D) seen from every grid cell moved by ``offset``."""
+    p, (x, y, z) = space.pad, space.size
+    return mask[p + offset[0]:p + offset[0] + x, p + offset[1]:p + offset[1] + y, p + offset[2]:p + offset[2] + z]
+
+
+def _padded(grid: np.ndarray, space: Space) -> np.ndarray:
+    out = np.zeros(space.shape, dtype=bool)
+    _window(out, ORIGIN, space)[...] = grid
+    return out.ravel()
+
+
+def fit_mask(problem: Problem, layout: Layout, space: Space, masks: WorldMasks) -> np.ndarray:
+    """Where the layout's schema fits (``ground_origins``), as a mask over padded cells."""
+    schema = layout.action.schema
+    if schema.draws_robot:
+        fit = np.zeros(space.cells, dtype=bool)
+        fit[space.flat(ground_origins(problem, schema, masks))] = True
+        return fit
+    fit = np.ones(space.size, dtype=bool)
+    for offset in schema.grid_offsets():
+        fit &= _window(masks.free_ok, offset, space)
+    for offset in schema.grip_offsets():
+        fit &= _window(masks.grip_ok, offset, space)
+    return _padded(fit, space)
+
+
+def _fixed(problem: Problem, space: Space) -> np.ndarray:
+    cells = list(problem.anchors) + [c for pose in problem.structure for c in pose.cells()]
+    fixed = np.zeros(space.cells, dtype=bool)
+    if cells:
+        fixed[space.flat(np.array(cells))] = True
+    return fixed
+
+
+def layouts_of(actions: tuple[LiftedAction, ...], variant: Variant) -> tuple[Layout, ...]:
+    angles = angle_names(variant)
+    return tuple(layout for layout in (Layout.of(a, angles) for a in actions) if layout is not None)
+
+
+def space_of(problem: Problem, layouts: tuple[Layout, ...], variant: Variant) -> Space:
+    """Padding beyond the largest offset, so that no offset from a grid cell wraps."""
+    reach = max((abs(c) for layout in layouts for o in layout.offsets() for c in o), default=0)
+    return Space(problem.size, max(reach, 1), len(angle_names(variant)))
+
+
+@dataclass(frozen=True)
+class _Program:
+    """All layouts' counters and needs stacked: index ``layout * cells + origin``."""
+
+    space: Space
+    fit: np.ndarray  # may apply: fits the grid, enters and sweeps no fixed cell
+    needs: dict[str, np.ndarray]  # kind -> (layout * cells - delta) per precondition
+    pose_needs: tuple[np.ndarray, ...]  # per angle: (layout * cells - cell delta) of the at_robot needed
+    totals: np.ndarray  # preconditions per layout
+    after: np.ndarray  # (layouts, 4) cell deltas of the mover's final cells
+    after_pose: np.ndarray  # (layouts, 2): cell delta and angle of its final at_robot
+    structure: np.ndarray  # per layout: the mover becomes structure
+
+    @staticmethod
+    def of(problem: Problem, layouts: tuple[Layout, ...], space: Space, fixed: np.ndarray) -> _Program:
+        masks = WorldMasks.of(problem, space.pad)
+        fits: dict[int, np.ndarray] = {}
+        fit = np.zeros((len(layouts), space.cells), dtype=bool)
+        needs: dict[str, list[int]] = {"transit": [], "support": [], "connector": []}
+        pose_needs: list[list[int]] = [[] for _ in range(space.angles)]
+        for i, layout in enumerate(layouts):
+            key = id(layout.action.schema)
+            if key not in fits:
+                fits[key] = fit_mask(problem, layout, space, masks)
+            fit[i] = fits[key]
+            if layout.enter + layout.free and fixed.any():
+                clear = np.ones(space.size, dtype=bool)
+                for offset in layout.enter + layout.free:
+                    clear &= ~_window(fixed.reshape(space.shape), offset, space)
+                fit[i] &= _padded(clear, space)
+            if layout.draws and problem.robots == 0:
+                fit[i] = False
+            base = i * space.cells
+            for kind, cells in (("transit", layout.mover), ("support", layout.supported),
+                                ("connector", layout.occupied)):
+                needs[kind].extend(base - space.delta(c) for c in cells)
+            if layout.before is not None:
+                pose_needs[layout.before[1]].append(base - space.delta(layout.before[0]))
+        totals = np.array([len(lay.mover) + len(lay.supported) + len(lay.occupied) + (lay.before is not None)
+                           for lay in layouts], dtype=np.int16)
+        array = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
+        return _Program(
+            space=space,
+            fit=fit.ravel(),
+            needs={k: array(v) for k, v in needs.items()},
+            pose_needs=tuple(array(v) for v in pose_needs),
+            totals=totals,
+            after=array([[space.delta(c) for c in lay.action.schema.after] for lay in layouts]).reshape(-1, 4),
+            after_pose=array([[space.delta(lay.after[0]), lay.after[1]] for lay in layouts]).reshape(-1, 2),
+            structure=np.array([lay.structure for lay in layouts], dtype=bool),
+        )
+
+
+def _distinct(values: np.ndarray, scratch: np.ndarray) -> np.ndarray:
+    """A mask keeping one occurrence of each value, in linear time (the last write to ``scratch`` wins)."""
+    position = np.arange(len(values), dtype=scratch.dtype)
+    scratch[values] = position
+    return scratch[values] == position
+
+
+def _first(seen: np.ndarray, facts: np.ndarray, scratch: np.ndarray) -> np.ndarray:
+    """The facts not seen before, each once; they are marked seen."""
+    facts = facts[~seen[facts]]
+    facts = facts[_distinct(facts, scratch)]
+    seen[facts] = True
+    return facts
+
+
+def _count_down(missing: np.ndarray, hits: np.ndarray, scratch: np.ndarray) -> np.ndarray:
+    """Subtract one per hit (repeats included); return the distinct hits that reach zero."""
+    keep = _distinct(hits, scratch)
+    distinct, rest = hits[keep], hits[~keep]
+    missing[distinct] -= 1
+    while len(rest):
+        keep = _distinct(rest, scratch)
+        missing[rest[keep]] -= 1
+        rest = rest[~keep]
+    return distinct[missing[distinct] == 0]
+
+
+def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> Reach:
+    layouts = layouts_of(actions, variant)
+    space = space_of(problem, layouts, variant)
+    fixed = _fixed(problem, space)
+    program = _Program.of(problem, layouts, space, fixed)
+    cells = space.cells
+    missing = np.repeat(program.totals, cells)
+    transit = np.zeros(cells, dtype=bool)
+    support = fixed.copy()
+    connector = fixed.copy()
+    poses = np.zeros(space.poses, dtype=bool)
+    scratch = np.zeros(max(len(missing), space.poses), dtype=np.int32)
+    start = np.flatnonzero(fixed)
+    newly = {"transit": np.zeros(0, np.int64), "support": start, "connector": start}
+    new_poses = np.zeros(0, np.int64)
+    now = np.flatnonzero(program.fit & (missing == 0))
+    fired = []
+    layers = 0
+    while True:
+        touched = [(newly[kind][:, None] + needs[None, :]).ravel() for kind, needs in program.needs.items()]
+        for angle, needs in enumerate(program.pose_needs):
+            at = new_poses[new_poses % space.angles == angle] // space.angles
+            touched.append((at[:, None] + needs[None, :]).ravel())
+        hit = np.concatenate(touched)
+        now = np.concatenate([now, _count_down(missing, hit[program.fit[hit]], scratch)])
+        fired.append(now)
+        layout, origin = np.divmod(now, cells)
+        final = origin[:, None] + program.after[layout]
+        becomes = program.structure[layout]
+        new_t = _first(transit, final[~becomes].ravel(), scratch)
+        new_s = _first(support, final[becomes].ravel(), scratch)
+        newly = {"transit": new_t, "support": new_s,
+                 "connector": _first(connector, np.concatenate([new_t, new_s]), scratch)}
+        pose = (origin + program.after_pose[layout, 0]) * space.angles + program.after_pose[layout, 1]
+        new_poses = _first(poses, pose, scratch)
+        if not (len(new_t) or len(new_s) or len(new_poses)):
+            break
+        now = now[:0]
+        layers += 1
+    reached = np.sort(np.concatenate(fired))
+    layout, origin = np.divmod(reached, cells)
+    bounds = np.searchsorted(layout, np.arange(len(layouts) + 1))
+    origins = tuple(origin[bounds[i]:bounds[i + 1]] for i in range(len(layouts)))
+    return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers)

@@ -1,0 +1,439 @@
+"""The FDR writer: the same task as Fast Downward's translator, accepted by its search, faster.
+
+The central check explores both ``output.sas`` files breadth first and compares them as
+labelled transition systems: states as the sets of PDDL atoms they make true (restricted to
+the atoms both files name), transitions by ground action name.
+"""
+
+from __future__ import annotations
+
+import io
+import random
+import subprocess
+import sys
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import EXAMPLES, run_cli
+from inchworm.compiler import pddl
+from inchworm.compiler.fdr import fdr_text, write_fdr
+from inchworm.compiler.naming import PlanReader
+from inchworm.compiler.reachability import fit_mask, layouts_of, space_of
+from inchworm.compiler.variants import VARIANTS, lifted_actions
+from inchworm.dsl.packs import load_actions
+from inchworm.model.grounding import WorldMasks, ground_origins
+from inchworm.model.problem import load_problem
+from inchworm.planner import run_planner
+from inchworm.simulator import replay
+
+Fact = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Operator:
+    name: str
+    conditions: tuple[Fact, ...]
+    effects: tuple[tuple[tuple[Fact, ...], int, int], ...]  # (effect conditions, var, value)
+
+
+@dataclass(frozen=True)
+class Sas:
+    """An ``output.sas`` file, parsed strictly (version 3)."""
+
+    values: tuple[tuple[str, ...], ...]
+    layers: tuple[int, ...]
+    init: tuple[int, ...]
+    goal: tuple[Fact, ...]
+    operators: tuple[Operator, ...]
+    axioms: tuple[tuple[tuple[Fact, ...], int, int], ...]
+
+    @staticmethod
+    def parse(text: str) -> Sas:
+        lines = iter(text.split("\n"))
+        take = lambda: next(lines)  # noqa: E731
+        ints = lambda: tuple(int(w) for w in take().split())  # noqa: E731
+
+        def expect(word: str) -> None:
+            line = take()
+            assert line == word, f"expected {word!r}, found {line!r}"
+
+        expect("begin_version"), expect("3"), expect("end_version")
+        expect("begin_metric"), expect("0"), expect("end_metric")
+        values, layers = [], []
+        for index in range(int(take())):
+            expect("begin_variable")
+            assert take() == f"var{index}"
+            layers.append(int(take()))
+            values.append(tuple(take() for _ in range(int(take()))))
+            expect("end_variable")
+        for _ in range(int(take())):
+            expect("begin_mutex_group")
+            for _ in range(int(take())):
+                take()
+            expect("end_mutex_group")
+        expect("begin_state")
+        init = tuple(int(take()) for _ in values)
+        expect("end_state")
+        expect("begin_goal")
+        goal = tuple(ints() for _ in range(int(take())))
+        expect("end_goal")
+        operators = []
+        for _ in range(int(take())):
+            expect("begin_operator")
+            name = take()
+            conditions = [ints() for _ in range(int(take()))]
+            effects = []
+            for _ in range(int(take())):
+                words = ints()
+                k = words[0]
+                cond = tuple(zip(words[1:1 + 2 * k:2], words[2:2 + 2 * k:2]))
+                var, pre, post = words[1 + 2 * k:]
+                if pre >= 0:
+                    conditions.append((var, pre))
+                effects.append((cond, var, post))
+            assert int(take()) == 1
+            expect("end_operator")
+            operators.append(Operator(name, tuple(conditions), tuple(effects)))
+        axioms = []
+        for _ in range(int(take())):
+            expect("begin_rule")
+            cond = tuple(ints() for _ in range(int(take())))
+            var, _, post = ints()
+            axioms.append((cond, var, post))
+            expect("end_rule")
+        assert all(line == "" for line in lines)
+        return Sas(tuple(values), tuple(layers), init, goal, tuple(operators), tuple(axioms))
+
+    def derive(self, state: tuple[int, ...]) -> list[int]:
+        """The state with its derived variables evaluated, layer by layer."""
+        full = list(state)
+        for layer in sorted({layer for layer in self.layers if layer >= 0}):
+            changed = True
+            while changed:
+                changed = False
+                for cond, var, value in self.axioms:
+                    if self.layers[var] == layer and full[var] != value and all(full[v] == x for v, x in cond):
+                        full[var] = value
+                        changed = True
+        return full
+
+    def is_goal(self, state: tuple[int, ...]) -> bool:
+        full = self.derive(state)
+        return all(full[v] == x for v, x in self.goal)
+
+    def successors(self, state: tuple[int, ...]):
+        full = self.derive(state)
+        for op in self.operators:
+            if all(full[v] == x for v, x in op.conditions):
+                after = list(state)
+                for cond, var, value in op.effects:
+                    if all(full[v] == x for v, x in cond):
+                        after[var] = value
+                yield op.name, tuple(after)
+
+    def atoms(self) -> list[list[frozenset[str]]]:
+        """Per variable and value: the PDDL atoms it makes true (derived variables: none)."""
+        table = []
+        for values, layer in zip(self.values, self.layers):
+            row = []
+            for name in values:
+                atoms: set[str] = set()
+                if layer < 0 and name.startswith("Atom "):
+                    atom = name[len("Atom "):]
+                    atoms.add(atom)
+                    if atom.startswith("supported("):
+                        atoms.add("dyn_at(" + atom[len("supported("):])
+                row.append(frozenset(atoms))
+            table.append(row)
+        return table
+
+
+def explore(sas: Sas, keep: set[str], limit: int = 200_000):
+    """Breadth-first search: the projected transition system and the projected goal states."""
+    atoms = sas.atoms()
+    project = lambda s: frozenset(a for v, x in enumerate(s) for a in atoms[v][x] & keep)  # noqa: E731
+    seen = {sas.init}
+    queue = deque([sas.init])
+    edges: dict[frozenset, set] = {}
+    goals = set()
+    while queue:
+        state = queue.popleft()
+        here = project(state)
+        if sas.is_goal(state):
+            goals.add(here)
+        out = edges.setdefault(here, set())
+        for name, after in sas.successors(state):
+            out.add((name, project(after)))
+            if after not in seen:
+                seen.add(after)
+                queue.append(after)
+        assert len(seen) < limit, "state space too large for the test"
+    return edges, goals, len(seen)
+
+
+def named_atoms(sas: Sas) -> set[str]:
+    return {a for row in sas.atoms() for atoms in row for a in atoms}
+
+
+def translate(problem, actions, variant, workdir: Path) -> str:
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "domain.pddl").write_text(pddl.domain_text(actions, variant))
+    (workdir / "problem.pddl").write_text(pddl.problem_text(problem, variant))
+    subprocess.run([sys.executable, "-m", "fast_downward.translate", "domain.pddl", "problem.pddl"],
+                   cwd=workdir, check=True, capture_output=True, timeout=300)
+    return (workdir / "output.sas").read_text()
+
+
+SMALL = {
+    "reach5": """
+        grid: 5
+        robots: 3
+        apertures:
+          - {at: [0, 1, 1], axis: x}
+        goal:
+          reach: [4, 4, 0]
+    """,
+    "structure8": """
+        grid: [8, 8, 4]
+        robots: 3
+        apertures:
+          - {at: [0, 2, 1], axis: x}
+        structure:
+          - {at: [4, 2, 0], axis: y}
+        obstacles:
+          - {cells: [[6, 0, 0], [3, 5, 0]]}
+        goal:
+          occupied: [[4, 7, 0]]
+          robots: [{at: [0, 2, 1], axis: x}]
+    """,
+    "two_levels6": """
+        grid: 6
+        robots: 3
+        apertures:
+          - {at: [0, 0, 1], axis: x}
+          - {at: [0, 3, 2], axis: x}
+        goal:
+          reach: [5, 5, 0]
+    """,
+    "climb8": """
+        grid: [8, 1, 6]
+        robots: 3
+        apertures:
+          - {at: [0, 0, 1], axis: x}
+        goal:
+          reach: [7, 0, 3]
+    """,
+    "reach6": """
+        grid: 6
+        robots: 6
+        apertures:
+          - {at: [0, 1, 1], axis: x}
+        obstacles:
+          - {cells: [[1, 4, 0]]}
+        goal:
+          reach: [5, 5, 0]
+    """,
+}
+
+OCCUPIED_PACK = """
+actions:
+  - name: nudge
+    description: one step forward, touching whatever connector lies ahead
+    employable: [x, y]
+    displacement: "+1u"
+    axis: "+u"
+    supported: "1..4u -1w"
+    occupied: "5u"
+    becomes: transit
+"""
+
+CASES = [("reach6", 6, "caco", True), ("reach6", 6, "ncaco", True), ("reach6", 3, "canco", True),
+         ("reach6", 3, "ncanco", True), ("reach5", 3, "caco", True), ("structure8", 3, "caco", True),
+         ("structure8", 3, "ncaco", True), ("structure8", 2, "canco", False), ("structure8", 2, "ncanco", False)]
+CLIMBS = [("caco", 3), ("ncaco", 3), ("canco", 2)]
+
+
+@pytest.fixture(scope="module")
+def packs(tmp_path_factory):
+    path = tmp_path_factory.mktemp("pack") / "nudge.yaml"
+    path.write_text(OCCUPIED_PACK)
+    return {"paper": load_actions(("paper",)), "nudge": load_actions(("paper", str(path))),
+            "bridge": load_actions(("paper", "bridge"))}
+
+
+def _compare(problem, specs, variant_name: str, workdir: Path, solvable: bool = True) -> None:
+    variant = VARIANTS[variant_name]
+    actions = lifted_actions(specs, variant)
+    ours = Sas.parse(fdr_text(problem, actions, variant))
+    theirs = Sas.parse(translate(problem, actions, variant, workdir))
+    assert {op.name for op in ours.operators} <= {op.name for op in theirs.operators}
+    keep = named_atoms(ours) & named_atoms(theirs)
+    our_edges, our_goals, our_states = explore(ours, keep)
+    their_edges, their_goals, _ = explore(theirs, keep)
+    assert our_states >= 12
+    assert our_edges == their_edges
+    assert our_goals == their_goals
+    assert bool(our_goals) == solvable
+
+
+def _small(name: str, robots: int | None = None) -> str:
+    text = SMALL[name]
+    return text if robots is None else "\n".join(
+        f"        robots: {robots}" if line.startswith("        robots:") else line for line in text.split("\n"))
+
+
+@pytest.mark.parametrize("name,robots,variant,solvable", CASES)
+def test_same_state_space_as_translator(name, robots, variant, solvable, make_problem, packs, tmp_path):
+    _compare(make_problem(_small(name, robots)), packs["paper"], variant, tmp_path, solvable)
+
+
+@pytest.mark.parametrize("variant,robots", CLIMBS)
+def test_climbing_structure_same_state_space(variant, robots, make_problem, packs, tmp_path):
+    """With the bridge pack structure rises, so cells may hold either kind of connector."""
+    problem = make_problem(_small("climb8", robots))
+    sas = Sas.parse(fdr_text(problem, lifted_actions(packs["bridge"], VARIANTS[variant]), VARIANTS[variant]))
+    assert any(len(values) == 3 for values, layer in zip(sas.values, sas.layers) if layer < 0 and "dyn_at" in values[0])
+    _compare(problem, packs["bridge"], variant, tmp_path)
+
+
+@pytest.mark.parametrize("variant", ["caco", "canco"])
+def test_occupied_grips_same_state_space(variant, make_problem, packs, tmp_path):
+    problem = make_problem(SMALL["two_levels6"])
+    sas = Sas.parse(fdr_text(problem, lifted_actions(packs["nudge"], VARIANTS[variant]), VARIANTS[variant]))
+    assert any(layer == 0 and "dyn_at(" in values[1] for values, layer in zip(sas.values, sas.layers))
+    _compare(problem, packs["nudge"], variant, tmp_path)
+
+
+def _plan_and_check(problem, specs, variant_name: str, search: str, workdir: Path) -> list[str]:
+    variant = VARIANTS[variant_name]
+    actions = lifted_actions(specs, variant)
+    workdir.mkdir(parents=True, exist_ok=True)
+    sas = workdir / "output.sas"
+    sas.write_text(fdr_text(problem, actions, variant))
+    result = run_planner([sas], search, time_limit=60)
+    assert "warning" not in result.log.lower()
+    assert result.plan is not None, result.log[-2000:]
+    plan = workdir / "plan.txt"
+    plan.write_text("".join(line + "\n" for line in result.plan))
+    steps = PlanReader(variant, actions).read(plan)
+    checked = replay(problem, steps)
+    assert checked.ok, checked.reason
+    return result.plan
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+@pytest.mark.parametrize("search", ["lama", "astar-hmax"])
+def test_search_accepts_and_plans_validate(variant, search, make_problem, packs, tmp_path):
+    for name in ("reach5", "structure8"):
+        _plan_and_check(make_problem(SMALL[name], f"{name}.yaml"), packs["paper"], variant, search, tmp_path / name)
+
+
+def _random_problem(rng: random.Random) -> str:
+    size = rng.randint(5, 7)
+    cells = [(x, y, 0) for x in range(size) for y in range(size) if x > 4 or y > 1]
+    goal = rng.choice(cells)
+    obstacle = rng.choice([c for c in cells if c != goal])
+    return f"""
+        grid: {size}
+        robots: {rng.randint(2, 4)}
+        apertures:
+          - {{at: [0, 0, 1], axis: x}}
+        obstacles:
+          - {{cells: [{list(obstacle)}]}}
+        goal:
+          reach: {list(goal)}
+    """
+
+
+def test_random_problems_validate_in_simulator_and_unified_planning(make_problem, packs, tmp_path):
+    from unified_planning.engines.plan_validator import SequentialPlanValidator
+    from unified_planning.io import PDDLReader
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    rng = random.Random(4)
+    checked = 0
+    for index in range(8):
+        problem = make_problem(_random_problem(rng), f"random{index}.yaml")
+        variant_name = ("caco", "ncaco", "canco", "ncanco")[index % 4]
+        variant = VARIANTS[variant_name]
+        workdir = tmp_path / f"random{index}"
+        try:
+            plan = _plan_and_check(problem, packs["paper"], variant_name, "lama", workdir)
+        except AssertionError:
+            result = run_planner([workdir / "output.sas"], "astar-hmax", time_limit=60)
+            assert result.plan is None, "LAMA missed a plan that exists"
+            continue
+        if problem.size[0] > 5 or checked >= 2:
+            continue
+        actions = lifted_actions(packs["paper"], variant)
+        (workdir / "domain.pddl").write_text(pddl.domain_text(actions, variant))
+        (workdir / "problem.pddl").write_text(pddl.problem_text(problem, variant))
+        task = PDDLReader().parse_problem(str(workdir / "domain.pddl"), str(workdir / "problem.pddl"))
+        steps = []
+        for line in plan:
+            words = line.strip("()").split()
+            steps.append(ActionInstance(task.action(words[0]), [task.object(w) for w in words[1:]]))
+        assert SequentialPlanValidator().validate(task, SequentialPlan(steps)).status.name == "VALID"
+        checked += 1
+    assert checked >= 1
+
+
+def test_goal_out_of_relaxed_reach_is_unreachable_for_the_translator_too(make_problem, packs, tmp_path):
+    problem = make_problem(SMALL["reach6"].replace("[1, 4, 0]", "[4, 4, 0]"))
+    actions = lifted_actions(packs["paper"], VARIANTS["caco"])
+    ours = Sas.parse(fdr_text(problem, actions, VARIANTS["caco"]))
+    theirs = Sas.parse(translate(problem, actions, VARIANTS["caco"], tmp_path))
+    assert not ours.operators and not ours.is_goal(ours.init)
+    assert theirs.operators and not explore(theirs, set())[1]
+
+
+def test_goals_that_always_or_never_hold(make_problem, packs, tmp_path):
+    actions = lifted_actions(packs["paper"], VARIANTS["caco"])
+    never = make_problem(SMALL["reach5"].replace("reach: [4, 4, 0]", "reach: [2, 2, 4]"), "never.yaml")
+    goal = SMALL["structure8"].index("        goal:")
+    always = make_problem(SMALL["structure8"][:goal] + "        goal:\n          reach: [5, 3, 0]\n", "always.yaml")
+    for problem, solvable in ((never, False), (always, True)):
+        sas = tmp_path / f"{solvable}.sas"
+        sas.write_text(fdr_text(problem, actions, VARIANTS["caco"]))
+        result = run_planner([sas], "astar-hmax", time_limit=30)
+        assert (result.plan == []) if solvable else (result.plan is None)
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_stats_and_names_match_the_file(variant, packs):
+    problem = load_problem(EXAMPLES / "reach8.yaml")
+    actions = lifted_actions(packs["bridge"], VARIANTS[variant])
+    buffer = io.StringIO()
+    stats = write_fdr(problem, actions, VARIANTS[variant], buffer)
+    sas = Sas.parse(buffer.getvalue())
+    assert (stats.variables, stats.facts, stats.operators, stats.axioms) == (
+        len(sas.values), sum(len(v) for v in sas.values), len(sas.operators), len(sas.axioms))
+    reader = PlanReader(VARIANTS[variant], actions)
+    for op in sas.operators[::97]:
+        assert reader.step(f"({op.name})", None).label == f"({op.name})"
+
+
+def test_fit_mask_is_ground_origins(make_problem, packs):
+    problem = make_problem(SMALL["structure8"])
+    for variant in (VARIANTS["caco"], VARIANTS["ncaco"]):
+        layouts = layouts_of(lifted_actions(packs["nudge"], variant), variant)
+        space = space_of(problem, layouts, variant)
+        masks = WorldMasks.of(problem, space.pad)
+        for layout in layouts:
+            expected = np.sort(space.flat(ground_origins(problem, layout.action.schema, masks)))
+            assert np.array_equal(np.flatnonzero(fit_mask(problem, layout, space, masks)), expected)
+
+
+def test_cli_plan_via_fdr_end_to_end(tmp_path):
+    out = tmp_path / "out"
+    planned = run_cli("plan", EXAMPLES / "reach8.yaml", "--via", "fdr", "-o", out, timeout=120)
+    assert planned.returncode == 0, planned.stderr
+    assert (out / "output.sas").exists()
+    checked = run_cli("validate", EXAMPLES / "reach8.yaml", out / "plan.txt")
+    assert checked.returncode == 0, checked.stderr
+    compiled = run_cli("compile", EXAMPLES / "reach8.yaml", "--format", "fdr", "-o", tmp_path / "c")
+    assert compiled.returncode == 0 and (tmp_path / "c" / "output.sas").read_text().startswith("begin_version\n3\n")
