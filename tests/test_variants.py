@@ -121,3 +121,18 @@ def test_state_bit_formula(gs, make_problem):
 def test_paper_figures_at_gs10():
     assert paper_state_bits(VARIANTS["caco"], 10) == 4111
     assert paper_state_bits(VARIANTS["ncanco"], 10) == 44011
+
+
+def test_stats_json_reports_both_groundings(cli):
+    import json
+
+    result = cli("stats", EXAMPLES / "reach10.yaml", "--variant", "caco", "--json", "--translator")
+    assert result.returncode == 0, result.stderr
+    stats = json.loads(result.stdout)
+    for key in ("lifted_operators", "grounded_operators", "state_variables", "state_bits"):
+        assert isinstance(stats[key], int), key
+    assert stats["lifted_operators"] == 55
+    assert stats["paper_state_bits"] == 4111 and stats["fact_bits"] == 4112
+    # after pruning, our direct FDR and the translator keep the same operators on this task
+    assert stats["fdr_operators"] == stats["translator_operators"] <= stats["grounded_operators"]
+    assert stats["state_bits"] <= stats["translator_state_bits"]
