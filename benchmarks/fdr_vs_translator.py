@@ -175,20 +175,41 @@ def write_csv(rows: list[dict], path: Path) -> None:
         writer.writerows(rows)
 
 
+def read_csv(path: Path) -> list[dict]:
+    """Rows written by ``write_csv``, numbers parsed back."""
+    def number(text: str):
+        for kind in (int, float):
+            try:
+                return kind(text)
+            except ValueError:
+                pass
+        return text
+
+    with open(path, newline="", encoding="utf-8") as handle:
+        return [{k: number(v) for k, v in row.items() if v != ""} for row in csv.DictReader(handle)]
+
+
 def _cell(row: dict, key: str, unit: str = "") -> str:
     value = row.get(key, "")
     return "–" if value in ("", None) else f"{value}{unit}"
 
 
-def markdown(rows: list[dict], machine: str, args: argparse.Namespace, load: str) -> str:
-    packs = " + ".join(SETS[args.set][0])
+def _seconds(value: float) -> str:
+    return f"{value * 1000:.0f} ms" if value < 1 else f"{value:.2f} s"
+
+
+def markdown(rows: list[dict], meta: dict) -> str:
+    packs = " + ".join(SETS[meta["set"]][0])
     lines = [
-        f"Set `{args.set}` (actions: {packs}). Machine: {machine}. Load average (1/5/15 min) when it ended: {load}.",
-        f"Ours: median of {args.repeats} fresh processes; *generation* is measured inside the process from the "
+        f"Set `{meta['set']}` (actions: {packs}). Machine: {meta['machine']}. Load average (1/5/15 min) when it "
+        f"ended: {meta['load']}.",
+        "",
+        f"Ours: median of {meta['repeats']} fresh processes; *generation* is measured inside the process from the "
         "parsed problem and actions to `output.sas` on disk (grounding, relaxed exploration, writing), *process* "
         "is the whole child's wall time (interpreter start, imports, parsing the YAML problem and action specs). Translator: `python -m fast_downward.translate` "
-        f"once, limits {args.time_limit:.0f} s and {args.memory_limit} MB. Search: LAMA (`lama-first`) on "
-        f"each output, limit {args.search_limit:.0f} s; time is the whole search process, plan in steps.",
+        f"once, limits {meta['time_limit']:.0f} s and {meta['memory_limit']} MB. Search: LAMA (`lama-first`) on "
+        f"each output, limit {meta['search_limit']:.0f} s, memory {meta['memory_limit']} MB; time is the whole "
+        "search process, plan in steps.",
         "",
         "| GS | robots | ours: generation | ours: process | ours: peak MB | ours: vars / ops | translator | "
         "translator: peak MB | translator: vars / ops | speed-up (generation / process) | LAMA on ours | "
@@ -197,14 +218,16 @@ def markdown(rows: list[dict], machine: str, args: argparse.Namespace, load: str
     ]
     for r in rows:
         translator = "–" if "translator" not in r else (
-            f"{r['translator_s']} s" if r["translator"] == "ok" else f"{r['translator']} ({r['translator_s']} s)")
+            _seconds(r["translator_s"]) if r["translator"] == "ok"
+            else f"{r['translator']} ({_seconds(r['translator_s'])})")
         ratio = "–" if not r.get("ratio") else f"{r['ratio']}× / {r['ratio_process']}×"
         tr_ops = "–" if not r.get("translator_operators") else f"{r['translator_variables']} / {r['translator_operators']}"
         lama = lambda p: "–" if not r.get(f"{p}_search_status") else (  # noqa: E731
-            f"{r[f'{p}_search_seconds']} s, {r[f'{p}_search_plan']} steps" if r[f"{p}_search_status"] == "solved"
+            f"{_seconds(r[f'{p}_search_seconds'])}, {r[f'{p}_search_plan']} steps"
+            if r[f"{p}_search_status"] == "solved"
             else r[f"{p}_search_status"])
         lines.append(
-            f"| {r['gs']} | {r['robots']} | {r['ours_s'] * 1000:.0f} ms | {r['ours_process_s']} s | "
+            f"| {r['gs']} | {r['robots']} | {_seconds(r['ours_s'])} | {_seconds(r['ours_process_s'])} | "
             f"{r['ours_peak_mb']} | {r['ours_variables']} / {r['ours_operators']} | {translator} | "
             f"{_cell(r, 'translator_peak_mb')} | {tr_ops} | {ratio} | {lama('ours')} | {lama('translator')} |")
     return "\n".join(lines)
@@ -230,6 +253,9 @@ def plot(rows: list[dict], path: Path, title: str) -> None:
     times.legend()
     memory.plot(gs, [r["ours_peak_mb"] for r in rows], "o-", label="ours")
     memory.plot([r["gs"] for r in translated], [r["translator_peak_mb"] for r in translated], "^-", label="translator")
+    if failed:
+        memory.plot([r["gs"] for r in failed], [r["translator_peak_mb"] for r in failed], "rx", ms=10,
+                    label="translator: limit reached")
     memory.set(xlabel="grid size GS", ylabel="peak RSS (MB)", yscale="log", title="Peak memory")
     memory.legend()
     fig.tight_layout()
@@ -261,10 +287,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-doc", action="store_true", help="do not rewrite the table in docs/fdr.md")
     parser.add_argument("--output", type=Path, default=None, help="default: benchmarks/results (a temporary "
                         "directory with --quick)")
+    parser.add_argument("--render", action="store_true",
+                        help="rebuild the plot and the docs table from the set's CSV, without running")
     parser.add_argument("--generate", nargs=3, metavar=("PROBLEM", "SAS", "PACKS"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.generate:
         generate(*args.generate)
+        return 0
+    if args.render:
+        name = f"fdr_vs_translator_{args.set}"
+        render(read_csv(RESULTS / f"{name}.csv"), json.loads((RESULTS / f"{name}.json").read_text()), RESULTS / name,
+               doc=True)
         return 0
     _, sizes, ours_only, _ = SETS[args.set]
     args.sizes = sizes if args.sizes is None else args.sizes
@@ -281,17 +314,24 @@ def main(argv: list[str] | None = None) -> int:
         row = measure(gs, args, translator=gs in args.sizes)
         rows.append(row)
         print("  ".join(f"{k}={row[k]}" for k in COLUMNS if k in row), flush=True)
-    load = " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    meta = {"set": args.set, "machine": describe(), "load": " / ".join(f"{x:.1f}" for x in os.getloadavg()),
+            "repeats": args.repeats, "time_limit": args.time_limit, "memory_limit": args.memory_limit,
+            "search_limit": args.search_limit, "seed": args.seed}
     args.output.mkdir(parents=True, exist_ok=True)
-    name = f"fdr_vs_translator_{args.set}" + ("_quick" if args.quick else "")
-    write_csv(rows, args.output / f"{name}.csv")
-    plot(rows, args.output / f"{name}.png", " + ".join(SETS[args.set][0]))
-    table = markdown(rows, describe(), args, load)
-    print(table)
-    print(f"wrote {args.output / name}.csv and .png")
-    if not (args.quick or args.no_doc):
-        update_doc(table, args.set)
+    stem = args.output / (f"fdr_vs_translator_{args.set}" + ("_quick" if args.quick else ""))
+    write_csv(rows, stem.with_suffix(".csv"))
+    stem.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
+    render(rows, meta, stem, doc=not (args.quick or args.no_doc))
     return 0
+
+
+def render(rows: list[dict], meta: dict, stem: Path, doc: bool) -> None:
+    plot(rows, stem.with_suffix(".png"), " + ".join(SETS[meta["set"]][0]))
+    table = markdown(rows, meta)
+    print(table)
+    print(f"wrote {stem}.csv, .json and .png")
+    if doc:
+        update_doc(table, meta["set"])
 
 
 if __name__ == "__main__":

@@ -272,6 +272,8 @@ def _compare(problem, specs, variant_name: str, workdir: Path, solvable: bool = 
     theirs = Sas.parse(translate(problem, actions, variant, workdir))
     assert {op.name for op in ours.operators} <= {op.name for op in theirs.operators}
     keep = named_atoms(ours) & named_atoms(theirs)
+    dropped = named_atoms(ours) - keep  # agents: poses robots are placed at, which nothing reads
+    assert all(a.startswith("at_robot(") for a in dropped) and (not dropped or not variant.countable)
     our_edges, our_goals, our_states = explore(ours, keep)
     their_edges, their_goals, _ = explore(theirs, keep)
     assert our_states >= 12

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import io
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import TextIO
 
 import numpy as np
@@ -34,6 +34,8 @@ Fact = tuple[int, int]
 
 @dataclass(frozen=True)
 class FdrStats:
+    """Sizes of a written task."""
+
     variables: int
     derived: int
     facts: int
@@ -107,8 +109,8 @@ def _pose_reps(pose: Pose, variant: Variant) -> list[tuple[tuple[int, int, int],
 class _Goal:
     """Goal parts before numbering: each a list of alternatives, or True when it always holds."""
 
-    cells: tuple[tuple[str, int] | bool, ...]  # (name, padded cell) parts, or True
-    poses: tuple[tuple[str, tuple[int, ...]] | bool, ...]  # (name, pose indices) parts, or True
+    cells: tuple[tuple[str, tuple[int, ...]] | bool, ...]  # (name, padded cells: any holds a connector), or True
+    poses: tuple[tuple[str, tuple[int, ...]] | bool, ...]  # (name, pose indices: any holds at_robot), or True
 
     @staticmethod
     def of(problem: Problem, reach: Reach, variant: Variant) -> _Goal:
@@ -310,7 +312,10 @@ class _Lines:
         return self._poses(lambda v: f"{v}\n")[0]
 
 
-_NUMBERS = np.array([f"{i}\n" for i in range(256)], dtype=object)
+@lru_cache(maxsize=None)
+def _numbers(limit: int) -> np.ndarray:
+    """Count lines ``0\n`` .. ``limit\n``."""
+    return np.array([f"{i}\n" for i in range(limit + 1)], dtype=object)
 
 
 @dataclass
@@ -442,7 +447,7 @@ class _Writer:
             pieces.append(self.per_count[0][extra])
         count = np.zeros(len(at), dtype=np.int64)
         rows = self._fill(t.prevail, lines.cell_rank, at, count)
-        pieces += [_NUMBERS[count]] + rows
+        pieces += [_numbers(len(t.prevail))[count]] + rows
         count = np.zeros(len(at), dtype=np.int64)
         rows = []
         if t.robot:
@@ -452,7 +457,7 @@ class _Writer:
         count += len(rows)
         rows += self._fill(t.effects, lines.cell_rank, at, count)
         rows += self._fill(t.poses, lines.pose_rank, at * space.angles, count)
-        pieces += [_NUMBERS[count]] + rows + ["1\nend_operator\n"]
+        pieces += [_numbers(len(rows))[count]] + rows + ["1\nend_operator\n"]
         matrix = np.empty((len(at), len(pieces)), dtype=object)
         for j, piece in enumerate(pieces):
             matrix[:, j] = piece
