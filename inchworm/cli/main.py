@@ -16,7 +16,7 @@ from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_a
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm.dsl.spec import ActionSpec
 from inchworm.errors import ExitCode, InchwormError, PlannerError
-from inchworm.files import write_atomic
+from inchworm.files import open_atomic, write_atomic
 from inchworm.model.problem import Problem, load_problem
 from inchworm.simulator import Replay, replay
 
@@ -48,9 +48,11 @@ def _write_pddl(task: Task, outdir: Path) -> tuple[Path, Path]:
 
 
 def _write_fdr(task: Task, path: Path) -> Path:
-    from inchworm.compiler.fdr import fdr_text
+    from inchworm.compiler.fdr import write_fdr
 
-    return write_atomic(path, fdr_text(task.problem, task.actions, task.variant))
+    with open_atomic(path) as handle:
+        write_fdr(task.problem, task.actions, task.variant, handle)
+    return path
 
 
 def _report_rejection(result: Replay, steps_labels: list[str], plan_name: str) -> None:
@@ -89,7 +91,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     plan_file = write_atomic(outdir / "plan.txt", "".join(s.label + "\n" for s in steps))
     print(f"plan: {len(steps)} steps, found by {args.search} via {args.via} in {result.seconds:.2f} s, "
           f"accepted by the simulator")
-    print(f"wrote {domain}, {problem} and {plan_file}")
+    written = [domain, problem] + ([inputs[0]] if args.via == "fdr" else []) + [plan_file]
+    print("wrote " + ", ".join(map(str, written)))
     return ExitCode.OK
 
 

@@ -6,6 +6,7 @@ import tempfile
 from pathlib import Path
 
 from inchworm.compiler import pddl
+from inchworm.compiler.fdr import write_fdr
 from inchworm.compiler.variants import LiftedAction, Variant
 from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import ground
@@ -53,14 +54,11 @@ def grounded_operators(problem: Problem, actions: tuple[LiftedAction, ...], vari
     return total
 
 
-def _fdr_summary(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> SasSummary | None:
-    try:
-        from inchworm.compiler.fdr import fdr_text
-    except ImportError:
-        return None
+def _fdr_summary(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> SasSummary:
     with tempfile.TemporaryDirectory() as work:
         path = Path(work) / "output.sas"
-        path.write_text(fdr_text(problem, actions, variant))
+        with open(path, "w", encoding="utf-8") as handle:
+            write_fdr(problem, actions, variant, handle)
         return summarize_sas(path)
 
 
@@ -79,17 +77,13 @@ def task_stats(problem: Problem, actions: tuple[LiftedAction, ...], variant: Var
         "paper_state_bits": paper_state_bits(variant, X) if cubic and problem.robots == X else None,
     }
     fdr = _fdr_summary(problem, actions, variant)
-    if fdr is not None:
-        stats.update({
-            "state_variables": fdr.variables,
-            "state_bits": fdr.state_bits,
-            "state_source": "inchworm's direct FDR (multi-valued, unreachable parts pruned)",
-            "fdr_operators": fdr.operators,
-            "fdr_facts": fdr.facts,
-        })
-    else:
-        stats.update({"state_variables": stats["fact_bits"], "state_bits": stats["fact_bits"],
-                      "state_source": "binary fact encoding of the PDDL task"})
+    stats.update({
+        "state_variables": fdr.variables,
+        "state_bits": fdr.state_bits,
+        "state_source": "inchworm's direct FDR (multi-valued, unreachable parts pruned)",
+        "fdr_operators": fdr.operators,
+        "fdr_facts": fdr.facts,
+    })
     if translator:
         with tempfile.TemporaryDirectory() as work:
             domain = Path(work) / "domain.pddl"
