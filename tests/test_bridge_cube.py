@@ -10,7 +10,6 @@ from pathlib import Path
 import pytest
 
 from conftest import EXAMPLES, ROOT, run_cli
-from inchworm.compiler import pddl
 from inchworm.compiler.naming import PlanReader, variant_steps
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.drawing import draw
@@ -19,7 +18,7 @@ from inchworm.model.geometry import Cell, Pose, neighbours
 from inchworm.model.grounding import ground
 from inchworm.model.problem import Problem, load_problem
 from inchworm.simulator import Robot, State, apply, check_global, replay
-from test_semantics import fd_ground, holds, successor
+from differential import compare_with_translator
 
 PACKS = ("paper", "bridge")
 TIME_LIMIT = "100"  # seconds for Fast Downward; each plan takes 10 to 20 s on 2 cores
@@ -182,24 +181,7 @@ def bridge_states(problem: Problem) -> list[State]:
 def test_bridge_actions_agree_with_the_translator(variant_name, make_problem, tmp_path):
     """What the simulator lets apply is what Fast Downward grounds, with the same successors."""
     problem = make_problem(SMALL)
-    variant = VARIANTS[variant_name]
-    actions = lifted_actions(load_actions(PACKS), variant)
-    grounding = ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
-    domain_file = tmp_path / "domain.pddl"
-    domain_file.write_text(pddl.domain_text(actions, variant))
-    seen: set[str] = set()
-    for number, state in enumerate(bridge_states(problem)):
-        problem_file = tmp_path / f"problem{number}.pddl"
-        problem_file.write_text(pddl.problem_text(problem, variant, state))
-        fd_actions = fd_ground(domain_file, problem_file)
-        facts = set(pddl.state_facts(problem, state, variant))
-        fd_applicable = {name for name, action in fd_actions.items() if holds(action, facts)}
-        ours = {step.label: step for step in variant_steps(actions, variant, grounding, state)}
-        assert set(ours) == fd_applicable, f"state {number}: {sorted(set(ours) ^ fd_applicable)[:6]}"
-        for name, step in ours.items():
-            after = apply(problem, state, step)
-            assert set(pddl.state_facts(problem, after, variant)) == successor(fd_actions[name], facts), name
-            seen.add(step.action.schema.spec)
+    seen = compare_with_translator(problem, load_actions(PACKS), VARIANTS[variant_name], bridge_states(problem), tmp_path)
     assert {"place_post", "place_beam", "mount", "hang"} <= seen
 
 

@@ -5,9 +5,7 @@ from __future__ import annotations
 import random
 
 import pytest
-from fast_downward.translate import instantiate, normalize, options, pddl_parser
-
-from inchworm.compiler import pddl
+from differential import compare_with_translator
 from inchworm.compiler.naming import variant_steps
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.model.grounding import build_schemas, canonical_schemas, ground
@@ -51,50 +49,11 @@ def lifted_actions_for(schemas):
     return tuple(LiftedAction(s, None) for s in canonical_schemas(schemas))
 
 
-def fd_ground(domain_file, problem_file):
-    """Fast Downward's own grounding of the PDDL task: its propositional actions by name."""
-    options.set_options([str(domain_file), str(problem_file)])
-    task = pddl_parser.open(domain_filename=str(domain_file), problem_filename=str(problem_file))
-    normalize.normalize(task)
-    _, _, actions, _, _, _ = instantiate.explore(task)
-    return {action.name: action for action in actions}
-
-
-def atom_text(atom) -> str:
-    return "(" + " ".join([atom.predicate, *atom.args]) + ")"
-
-
-def holds(action, facts: set[str]) -> bool:
-    return all((atom_text(a) in facts) != a.negated for a in action.precondition)
-
-
-def successor(action, facts: set[str]) -> set[str]:
-    result = set(facts) - {atom_text(a) for _, a in action.del_effects}
-    return result | {atom_text(a) for _, a in action.add_effects}
-
-
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco", "canco", "ncanco"])
 def test_simulator_and_translator_agree_on_random_states(variant_name, make_problem, paper_specs, tmp_path):
     problem = make_problem(WORLD)
-    variant = VARIANTS[variant_name]
-    actions = lifted_actions(paper_specs, variant)
-    grounding = ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
-    domain_file = tmp_path / "domain.pddl"
-    domain_file.write_text(pddl.domain_text(actions, variant))
     states = random_states(problem, build_schemas(paper_specs), count=8, seed=7 + len(variant_name))
-    specs_seen: set[str] = set()
-    for number, state in enumerate(states):
-        problem_file = tmp_path / f"problem{number}.pddl"
-        problem_file.write_text(pddl.problem_text(problem, variant, state))
-        fd_actions = fd_ground(domain_file, problem_file)
-        facts = set(pddl.state_facts(problem, state, variant))
-        fd_applicable = {name for name, action in fd_actions.items() if holds(action, facts)}
-        ours = {step.label: step for step in variant_steps(actions, variant, grounding, state)}
-        assert set(ours) == fd_applicable, f"state {number}: {sorted(set(ours) ^ fd_applicable)[:6]}"
-        for name, step in ours.items():
-            after = apply(problem, state, step)
-            assert set(pddl.state_facts(problem, after, variant)) == successor(fd_actions[name], facts), name
-            specs_seen.add(step.action.schema.spec)
+    specs_seen = compare_with_translator(problem, paper_specs, VARIANTS[variant_name], states, tmp_path)
     assert {"insert", "traverse", "traverse_vertical", "place_ceiling", "traverse_horizontal"} <= specs_seen
 
 

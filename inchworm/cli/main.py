@@ -15,7 +15,7 @@ from inchworm.compiler.naming import PlanReader
 from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm.dsl.spec import ActionSpec
-from inchworm.errors import ExitCode, InchwormError, PlannerError
+from inchworm.errors import ExitCode, InchwormError
 from inchworm.files import open_atomic, write_atomic
 from inchworm.model.problem import Problem, load_problem
 from inchworm.simulator import Replay, replay

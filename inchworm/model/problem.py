@@ -8,7 +8,6 @@ from pathlib import Path
 
 from inchworm.dsl.expressions import AXES
 from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
-from inchworm.errors import InputError, Position
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours
 
 PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "goal")
