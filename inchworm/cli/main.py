@@ -55,12 +55,11 @@ def _write_fdr(task: Task, path: Path) -> Path:
     return path
 
 
-def _report_rejection(result: Replay, steps_labels: list[str], plan_name: str) -> None:
-    if result.failed_step == 0:
-        print(f"{plan_name}: {result.reason}", file=sys.stderr)
-    elif result.failed_step is not None and result.failed_step <= len(steps_labels):
-        label = steps_labels[result.failed_step - 1]
-        print(f"{plan_name}: step {result.failed_step} {label}: {result.reason}", file=sys.stderr)
+def report_rejection(result: Replay, labels: list[str], plan_name: str) -> None:
+    """Print why a replay failed: ``PLAN: step N (action ...): reason``, as validate does."""
+    step = result.failed_step
+    if step is not None and 1 <= step <= len(labels):
+        print(f"{plan_name}: step {step} {labels[step - 1]}: {result.reason}", file=sys.stderr)
     else:
         print(f"{plan_name}: {result.reason}", file=sys.stderr)
 
@@ -86,7 +85,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         steps = task.reader().read(raw)
     checked = replay(task.problem, steps)
     if not checked.ok:
-        _report_rejection(checked, [s.label for s in steps], "the planner's plan")
+        report_rejection(checked, [s.label for s in steps], "the planner's plan")
         return ExitCode.PLAN_REJECTED
     plan_file = write_atomic(outdir / "plan.txt", "".join(s.label + "\n" for s in steps))
     print(f"plan: {len(steps)} steps, found by {args.search} via {args.via} in {result.seconds:.2f} s, "
@@ -112,7 +111,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     steps = task.reader().read(args.plan)
     result = replay(task.problem, steps)
     if not result.ok:
-        _report_rejection(result, [s.label for s in steps], str(args.plan))
+        report_rejection(result, [s.label for s in steps], str(args.plan))
         return ExitCode.PLAN_REJECTED
     print(f"{args.plan}: valid, {len(steps)} steps reach the goal")
     return ExitCode.OK

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-from inchworm.cli.main import Task, _report_rejection
+from inchworm.cli.main import Task, report_rejection
 from inchworm.errors import ExitCode, InputError, Position
 from inchworm.files import write_atomic
 from inchworm.simulator import State, initial_state, replay
@@ -62,7 +62,7 @@ def _states(task: Task, plan: str | None) -> tuple[list[State], list[str]] | Non
     labels = [s.label for s in steps]
     result = replay(task.problem, steps)
     if not result.ok:
-        _report_rejection(result, labels, str(plan))
+        report_rejection(result, labels, str(plan))
         return None
     return list(result.states), labels
 
