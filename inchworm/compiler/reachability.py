@@ -18,7 +18,7 @@ import numpy as np
 
 from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant
 from inchworm.model.geometry import Cell
-from inchworm.model.grounding import WorldMasks, ground_origins
+from inchworm.model.grounding import WorldMasks, fit_grid, ground_origins, window
 from inchworm.model.problem import Problem
 
 ORIGIN: Cell = (0, 0, 0)
@@ -137,31 +137,21 @@ class Reach:
         return int(sum(len(o) for o in self.origins))
 
 
-def _window(mask: np.ndarray, offset: Cell, space: Space) -> np.ndarray:
-    """``mask`` (padded, 3-D) seen from every grid cell moved by ``offset``."""
-    p, (x, y, z) = space.pad, space.size
-    return mask[p + offset[0]:p + offset[0] + x, p + offset[1]:p + offset[1] + y, p + offset[2]:p + offset[2] + z]
-
-
 def _padded(grid: np.ndarray, space: Space) -> np.ndarray:
+    """A grid-shaped mask as a flat mask over padded cells."""
     out = np.zeros(space.shape, dtype=bool)
-    _window(out, ORIGIN, space)[...] = grid
+    window(out, space.pad, space.size, ORIGIN)[...] = grid
     return out.ravel()
 
 
 def fit_mask(problem: Problem, layout: Layout, space: Space, masks: WorldMasks) -> np.ndarray:
-    """Where the layout's schema fits (``ground_origins``), as a mask over padded cells."""
+    """Where the layout's schema fits (the grounding's own rule), as a mask over padded cells."""
     schema = layout.action.schema
     if schema.draws_robot:
         fit = np.zeros(space.cells, dtype=bool)
         fit[space.flat(ground_origins(problem, schema, masks))] = True
         return fit
-    fit = np.ones(space.size, dtype=bool)
-    for offset in schema.grid_offsets():
-        fit &= _window(masks.free_ok, offset, space)
-    for offset in schema.grip_offsets():
-        fit &= _window(masks.grip_ok, offset, space)
-    return _padded(fit, space)
+    return _padded(fit_grid(problem, schema, masks), space)
 
 
 def _fixed(problem: Problem, space: Space) -> np.ndarray:
@@ -211,7 +201,7 @@ class _Program:
             if layout.enter + layout.free and fixed.any():
                 clear = np.ones(space.size, dtype=bool)
                 for offset in layout.enter + layout.free:
-                    clear &= ~_window(fixed.reshape(space.shape), offset, space)
+                    clear &= ~window(fixed.reshape(space.shape), space.pad, space.size, offset)
                 fit[i] &= _padded(clear, space)
             if layout.draws and problem.robots == 0:
                 fit[i] = False

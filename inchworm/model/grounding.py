@@ -176,29 +176,37 @@ def _max_offset(schemas: tuple[Schema, ...]) -> int:
     return max((abs(c) for s in schemas for o in s.all_offsets() for c in o), default=0) + 1
 
 
+def window(mask: np.ndarray, pad: int, size: tuple[int, int, int], offset: Cell) -> np.ndarray:
+    """A padded per-cell mask seen from every grid cell moved by ``offset`` (a view, shaped like the grid)."""
+    low = [pad + o for o in offset]
+    return mask[low[0]:low[0] + size[0], low[1]:low[1] + size[1], low[2]:low[2] + size[2]]
+
+
+def fit_grid(problem: Problem, schema: Schema, masks: WorldMasks) -> np.ndarray:
+    """Where a mover schema fits, over the grid: every cell it touches may take its part."""
+    if max((abs(c) for o in schema.all_offsets() for c in o), default=0) > masks.pad:
+        raise ValueError("the masks' padding is smaller than the schema's reach")
+    fit = np.ones(problem.size, dtype=bool)
+    for offset in schema.grid_offsets():
+        fit &= window(masks.free_ok, masks.pad, problem.size, offset)
+    for offset in schema.grip_offsets():
+        fit &= window(masks.grip_ok, masks.pad, problem.size, offset)
+    return fit
+
+
 def ground_origins(problem: Problem, schema: Schema, masks: WorldMasks) -> np.ndarray:
     """The origins (n x 3 int array) where the schema fits: cells in the grid, grips possible."""
-    if schema.draws_robot:
-        origins = np.array([a.pose.origin for a in problem.apertures if a.pose.axis == schema.aperture_axis],
-                           dtype=np.int64).reshape(-1, 3)
-    else:
-        grid_offsets = np.array(schema.grid_offsets(), dtype=np.int64)
-        low = -grid_offsets.min(axis=0)
-        high = np.array(problem.size) - 1 - grid_offsets.max(axis=0)
-        if np.any(high < low):
-            return np.zeros((0, 3), dtype=np.int64)
-        axes = [np.arange(low[i], high[i] + 1) for i in range(3)]
-        origins = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    if not schema.draws_robot:
+        return np.argwhere(fit_grid(problem, schema, masks)).astype(np.int64)
+    origins = np.array([a.pose.origin for a in problem.apertures if a.pose.axis == schema.aperture_axis],
+                       dtype=np.int64).reshape(-1, 3)
     keep = np.ones(len(origins), dtype=bool)
-    p = masks.pad
-    for offset in schema.grid_offsets():
-        c = origins + np.array(offset) + p
-        keep &= masks.free_ok[c[:, 0], c[:, 1], c[:, 2]]
-    for offset in schema.grip_offsets():
-        c = origins + np.array(offset) + p
-        inside = np.all((c >= 0) & (c < np.array(masks.grip_ok.shape)), axis=1)
+    for offset, mask in [(o, masks.free_ok) for o in schema.grid_offsets()] + \
+                        [(o, masks.grip_ok) for o in schema.grip_offsets()]:
+        c = origins + np.array(offset) + masks.pad
+        inside = np.all((c >= 0) & (c < np.array(mask.shape)), axis=1)
         ok = np.zeros(len(origins), dtype=bool)
-        ok[inside] = masks.grip_ok[c[inside, 0], c[inside, 1], c[inside, 2]]
+        ok[inside] = mask[c[inside, 0], c[inside, 1], c[inside, 2]]
         keep &= ok
     return origins[keep]
 
