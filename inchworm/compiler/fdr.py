@@ -21,9 +21,9 @@ from typing import TextIO
 import numpy as np
 
 from inchworm.compiler.naming import Signature, coord_name, count_name
-from inchworm.compiler.reachability import ORIGIN, Layout, Reach, angle_names, relaxed_reach
-from inchworm.compiler.variants import DIRECTED_ANGLES, LiftedAction, Variant
-from inchworm.model.geometry import Direction, Pose
+from inchworm.compiler.reachability import ORIGIN, Layout, Reach, relaxed_reach
+from inchworm.compiler.variants import LiftedAction, Variant, angle_names, pose_reps
+from inchworm.model.geometry import Pose
 from inchworm.model.problem import Problem
 from inchworm.simulator import robot_names
 
@@ -97,12 +97,8 @@ class Encoding:
 
 def _pose_reps(pose: Pose, variant: Variant) -> list[tuple[tuple[int, int, int], int]]:
     """How at_robot names a robot lying at a canonical pose: (cell, angle index) per end."""
-    if variant.canonical:
-        return [(pose.origin, pose.axis)]
     angles = angle_names(variant)
-    cells = pose.cells()
-    return [(cells[0], angles.index(DIRECTED_ANGLES[Direction(pose.axis, 1)])),
-            (cells[3], angles.index(DIRECTED_ANGLES[Direction(pose.axis, -1)]))]
+    return [(cell, angles.index(angle)) for cell, angle in pose_reps(pose, variant)]
 
 
 @dataclass(frozen=True)

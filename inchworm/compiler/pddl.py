@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 from inchworm.compiler.naming import Signature, coord_name, count_name, offset_param
-from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant, direction_between
+from inchworm.compiler.variants import (
+    CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant, angle_names, direction_between, pose_reps,
+)
 from inchworm.dsl.expressions import AXES
-from inchworm.model.geometry import Cell, Direction, Pose
+from inchworm.model.geometry import Cell, Pose
 from inchworm.model.problem import Problem
 from inchworm.simulator import Robot, State, initial_state
 
 REQUIREMENTS = ":strips :typing :negative-preconditions :disjunctive-preconditions :existential-preconditions"
-
-
-def _angles(variant: Variant) -> tuple[str, ...]:
-    return CANONICAL_ANGLES if variant.canonical else tuple(DIRECTED_ANGLES.values())
 
 
 def _cell(signature: Signature, offset: Cell) -> str:
@@ -79,7 +77,7 @@ def domain_text(actions: tuple[LiftedAction, ...], variant: Variant) -> str:
   (:types
     {types}
   )
-  (:constants {' '.join(_angles(variant))} - angle)
+  (:constants {' '.join(angle_names(variant))} - angle)
   (:predicates
     (at_robot {robot}{coords} ?a - angle)
     (dyn_at {coords})
@@ -99,13 +97,8 @@ def _cell_args(cell: Cell) -> str:
 
 def _goal_pose(pose: Pose, variant: Variant) -> str:
     """A goal pose holds whichever end a robot's connector 1 is at (and whoever it is)."""
-    cells = pose.cells()
-    if variant.canonical:
-        reps = [(cells[0], CANONICAL_ANGLES[pose.axis])]
-    else:
-        reps = [(cells[0], DIRECTED_ANGLES[Direction(pose.axis, 1)]), (cells[3], DIRECTED_ANGLES[Direction(pose.axis, -1)])]
     facts = []
-    for cell, angle in reps:
+    for cell, angle in pose_reps(pose, variant):
         if variant.countable:
             facts.append(f"(at_robot {_cell_args(cell)} {angle})")
         else:

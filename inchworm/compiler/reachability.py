@@ -16,16 +16,12 @@ from functools import cached_property
 
 import numpy as np
 
-from inchworm.compiler.variants import CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant
+from inchworm.compiler.variants import LiftedAction, Variant, angle_names
 from inchworm.model.geometry import Cell
 from inchworm.model.grounding import WorldMasks, fit_grid, ground_origins, window
 from inchworm.model.problem import Problem
 
 ORIGIN: Cell = (0, 0, 0)
-
-
-def angle_names(variant: Variant) -> tuple[str, ...]:
-    return CANONICAL_ANGLES if variant.canonical else tuple(DIRECTED_ANGLES.values())
 
 
 @dataclass(frozen=True)

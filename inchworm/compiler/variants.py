@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from inchworm.dsl.spec import ActionSpec
-from inchworm.model.geometry import Cell, Direction, sub
+from inchworm.model.geometry import Cell, Direction, Pose, sub
 from inchworm.model.grounding import Schema, build_schemas, canonical_schemas
 
 
@@ -29,6 +29,19 @@ DIRECTED_ANGLES = {
     Direction(1, 1): "ang90", Direction(1, -1): "ang270",
     Direction(2, 1): "ang450", Direction(2, -1): "ang630",
 }
+
+
+def angle_names(variant: Variant) -> tuple[str, ...]:
+    """The angle constants of a variant, in the order the FDR pose indices use."""
+    return CANONICAL_ANGLES if variant.canonical else tuple(DIRECTED_ANGLES.values())
+
+
+def pose_reps(pose: Pose, variant: Variant) -> list[tuple[Cell, str]]:
+    """Every way at_robot may name a robot lying at a canonical pose: (cell, angle) per end."""
+    if variant.canonical:
+        return [(pose.origin, CANONICAL_ANGLES[pose.axis])]
+    cells = pose.cells()
+    return [(cells[0], DIRECTED_ANGLES[Direction(pose.axis, 1)]), (cells[3], DIRECTED_ANGLES[Direction(pose.axis, -1)])]
 
 
 def direction_between(a: Cell, b: Cell) -> Direction:
