@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from inchworm.dsl.packs import load_actions
+from inchworm.errors import ExitCode
 from inchworm.model.problem import Problem, load_problem
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -44,6 +45,17 @@ def run_cli(*args: str | Path, cwd: Path | None = None, timeout: float = 600) ->
     """Run ``inchworm ARGS`` in a fresh interpreter, as a user would."""
     command = [sys.executable, "-m", "inchworm.cli.main", *map(str, args)]
     return subprocess.run(command, capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+def assert_refused(result: subprocess.CompletedProcess, location: str, fragment: str) -> str:
+    """Bad input: exit 2 and one line ``LOCATION: ...fragment...``, no traceback; returns the line."""
+    assert result.returncode == ExitCode.BAD_INPUT, result.stdout + result.stderr
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(location + ": "), lines[0]
+    assert fragment in lines[0], lines[0]
+    return lines[0]
 
 
 @pytest.fixture

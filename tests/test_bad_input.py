@@ -6,8 +6,7 @@ import re
 
 import pytest
 
-from conftest import EXAMPLES
-from inchworm.errors import ExitCode
+from conftest import EXAMPLES, assert_refused
 
 GOOD = """\
 grid: 6
@@ -15,15 +14,6 @@ robots: 4
 apertures: [{at: [0, 0, 1], axis: x}]
 goal: {reach: [5, 3, 0]}
 """
-
-
-def assert_one_line(result, location: str, fragment: str) -> None:
-    assert result.returncode == ExitCode.BAD_INPUT, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    assert lines[0].startswith(location + ": "), lines[0]
-    assert fragment in lines[0], lines[0]
 
 
 @pytest.mark.parametrize("text, where, fragment", [
@@ -40,7 +30,7 @@ def test_bad_problem(text, where, fragment, cli, write_file, tmp_path):
     problem = write_file("bad.yaml", text)
     for command in (["compile", problem, "-o", tmp_path / "out"], ["plan", problem, "-o", tmp_path / "out"]):
         result = cli(*command)
-        assert_one_line(result, f"{problem}:{where}", fragment)
+        assert_refused(result, f"{problem}:{where}", fragment)
     assert not (tmp_path / "out").exists(), "nothing is written for bad input"
 
 
@@ -55,30 +45,30 @@ def test_grammar_error_points_into_the_expression(cli, write_file, tmp_path):
     """)
     problem = write_file("p.yaml", GOOD)
     result = cli("compile", problem, "--actions", "paper", pack, "-o", tmp_path / "out")
-    assert_one_line(result, f"{pack / 'hop.yaml'}:3:22", "expected an offset")
+    assert_refused(result, f"{pack / 'hop.yaml'}:3:22", "expected an offset")
 
 
 def test_unknown_action_in_a_plan(cli, write_file):
     plan = write_file("plan.txt", "(insert_px x0 x1 x2 x3 y0 z0 z1 n4 n3)\n  (teleport x0 y0 z0)\n")
     result = cli("validate", EXAMPLES / "reach6.yaml", plan)
-    assert_one_line(result, f"{plan}:2:3", "unknown action 'teleport'")
+    assert_refused(result, f"{plan}:2:3", "unknown action 'teleport'")
 
 
 def test_inconsistent_arguments_in_a_plan(cli, write_file):
     plan = write_file("plan.txt", "(insert_px x0 x1 x2 x4 y1 z0 z1 n6 n5)\n")
     result = cli("validate", EXAMPLES / "reach6.yaml", plan)
-    assert_one_line(result, f"{plan}:1:1", "inconsistent arguments")
+    assert_refused(result, f"{plan}:1:1", "inconsistent arguments")
 
 
 def test_unknown_pack(cli, tmp_path):
     result = cli("compile", EXAMPLES / "reach6.yaml", "--actions", "nosuchpack", "-o", tmp_path / "out")
-    assert_one_line(result, "nosuchpack:1:1", "no such action pack")
+    assert_refused(result, "nosuchpack:1:1", "no such action pack")
 
 
 def test_missing_problem_file(cli, tmp_path):
     missing = tmp_path / "missing.yaml"
     result = cli("plan", missing, "-o", tmp_path / "out")
-    assert_one_line(result, f"{missing}:1:1", "cannot read file")
+    assert_refused(result, f"{missing}:1:1", "cannot read file")
 
 
 def test_error_lines_have_the_documented_shape(cli, write_file):

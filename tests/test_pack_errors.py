@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import EXAMPLES
-from inchworm.errors import ExitCode
+from conftest import EXAMPLES, assert_refused
 
 HOP = """\
 name: hop
@@ -16,17 +15,6 @@ displacement: "+2u"
 supported: "2..5u -1w"
 becomes: transit
 """
-
-
-def refused(result, location: str, fragment: str) -> str:
-    """Check the one-line refusal and return the line."""
-    assert result.returncode == ExitCode.BAD_INPUT, result.stdout + result.stderr
-    assert "Traceback" not in result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith(location + ": "), lines[0]
-    assert fragment in lines[0], lines[0]
-    return lines[0]
 
 
 @pytest.mark.parametrize("text, location, fragment", [
@@ -59,7 +47,7 @@ def test_a_bad_spec_is_refused_where_it_is_wrong(text, location, fragment, cli, 
     problem = EXAMPLES / "reach6.yaml"
     for command in (["actions", "list"], ["compile", problem, "-o", "out"]):
         result = cli(*command, "--actions", "paper", "./mypack", cwd=tmp_path)
-        refused(result, f"mypack/hop.yaml:{location}", fragment)
+        assert_refused(result, f"mypack/hop.yaml:{location}", fragment)
     assert not (tmp_path / "out").exists(), "nothing is written for a bad pack"
 
 
@@ -67,21 +55,21 @@ def test_plan_refuses_a_bad_pack_before_planning(cli, write_file, tmp_path):
     write_file("mypack/hop.yaml", HOP.replace('"+2u"', '"+2u +1q"'))
     result = cli("plan", EXAMPLES / "reach6.yaml", "--actions", "paper", "bridge", "./mypack", "-o", "out",
                  cwd=tmp_path)
-    refused(result, "mypack/hop.yaml:4:22", "expected an offset")
+    assert_refused(result, "mypack/hop.yaml:4:22", "expected an offset")
     assert not (tmp_path / "out").exists()
 
 
 def test_a_user_pack_cannot_redefine_a_paper_action(cli, write_file, tmp_path):
     write_file("mypack/traverse.yaml", HOP.replace("name: hop", "name: traverse"))
     result = cli("compile", EXAMPLES / "reach6.yaml", "--actions", "paper", "./mypack", "-o", "out", cwd=tmp_path)
-    line = refused(result, "mypack/traverse.yaml:1:7", "action 'traverse' is already defined at ")
+    line = assert_refused(result, "mypack/traverse.yaml:1:7", "action 'traverse' is already defined at ")
     assert line.endswith("paper/traverse.yaml:1:7"), line
 
 
 def test_a_user_pack_cannot_redefine_a_bridge_action(cli, write_file, tmp_path):
     write_file("mypack/mount.yaml", HOP.replace("name: hop", "name: mount"))
     result = cli("actions", "list", "--actions", "paper", "bridge", "./mypack", cwd=tmp_path)
-    line = refused(result, "mypack/mount.yaml:1:7", "action 'mount' is already defined at ")
+    line = assert_refused(result, "mypack/mount.yaml:1:7", "action 'mount' is already defined at ")
     assert line.endswith("bridge/mount.yaml:1:7"), line
 
 
@@ -89,20 +77,20 @@ def test_two_user_packs_clash(cli, write_file, tmp_path):
     write_file("a/hop.yaml", HOP)
     write_file("b/jump.yaml", HOP)
     result = cli("actions", "list", "--actions", "paper", "./a", "./b", cwd=tmp_path)
-    refused(result, "b/jump.yaml:1:7", "action 'hop' is already defined at a/hop.yaml:1:7")
+    assert_refused(result, "b/jump.yaml:1:7", "action 'hop' is already defined at a/hop.yaml:1:7")
 
 
 def test_a_clash_inside_one_file_of_many_actions(cli, write_file, tmp_path):
     listed = "actions:\n" + "".join("  " + line + "\n" for line in HOP.splitlines()).replace("  name", "- name", 1)
     write_file("mypack/two.yaml", listed + listed.replace("actions:\n", ""))
     result = cli("actions", "list", "--actions", "./mypack", cwd=tmp_path)
-    refused(result, "mypack/two.yaml:8:9", "action 'hop' is already defined at mypack/two.yaml:2:9")
+    assert_refused(result, "mypack/two.yaml:8:9", "action 'hop' is already defined at mypack/two.yaml:2:9")
 
 
 def test_an_empty_or_missing_pack(cli, tmp_path):
     (tmp_path / "empty").mkdir()
-    refused(cli("actions", "list", "--actions", "paper", "./empty", cwd=tmp_path), "empty:1:1", "holds no .yaml files")
-    refused(cli("actions", "list", "--actions", "paper", "nosuch", cwd=tmp_path), "nosuch:1:1", "no such action pack")
+    assert_refused(cli("actions", "list", "--actions", "paper", "./empty", cwd=tmp_path), "empty:1:1", "holds no .yaml files")
+    assert_refused(cli("actions", "list", "--actions", "paper", "nosuch", cwd=tmp_path), "nosuch:1:1", "no such action pack")
 
 
 def test_a_good_user_pack_on_top_of_paper_and_bridge(cli, write_file, tmp_path):
