@@ -2,15 +2,40 @@
 
 from __future__ import annotations
 
+import random
+from collections.abc import Iterator
+from functools import lru_cache
 from pathlib import Path
 
 from fast_downward.translate import instantiate, normalize, options, pddl_parser
 
 from inchworm.compiler import pddl
 from inchworm.compiler.naming import variant_steps
-from inchworm.compiler.variants import Variant, lifted_actions
+from inchworm.compiler.variants import VARIANTS, Variant, lifted_actions
 from inchworm.model.grounding import ground
-from inchworm.simulator import apply
+from inchworm.simulator import State, Step, apply
+
+
+@lru_cache(maxsize=8)
+def _caco(problem, specs):
+    actions = lifted_actions(specs, VARIANTS["caco"])
+    return actions, ground(problem, tuple(a.schema for a in actions))
+
+
+def random_walk(problem, specs, start: State, steps: int, rng: random.Random) -> Iterator[tuple[Step, State]]:
+    """A seeded random walk of applicable CaCo steps from ``start``: each step and the state after it.
+
+    The simulator's own global check is off, so callers check the global rules themselves.
+    """
+    actions, grounding = _caco(problem, tuple(specs))
+    state = start
+    for _ in range(steps):
+        choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
+        if not choices:
+            return
+        step = rng.choice(choices)
+        state = apply(problem, state, step, check=False)
+        yield step, state
 
 
 def fd_ground(domain_file: Path, problem_file: Path) -> dict:

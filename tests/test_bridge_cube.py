@@ -10,15 +10,14 @@ from pathlib import Path
 import pytest
 
 from conftest import EXAMPLES, ROOT, run_cli
-from inchworm.compiler.naming import PlanReader, variant_steps
+from inchworm.compiler.naming import PlanReader
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.drawing import draw
 from inchworm.dsl.packs import load_actions
 from inchworm.model.geometry import Cell, Pose, neighbours
-from inchworm.model.grounding import ground
 from inchworm.model.problem import Problem, load_problem
-from inchworm.simulator import Robot, State, apply, check_global, replay
-from differential import compare_with_translator
+from inchworm.simulator import Robot, State, check_global, replay
+from differential import compare_with_translator, random_walk
 
 PACKS = ("paper", "bridge")
 TIME_LIMIT = "100"  # seconds for Fast Downward; each plan takes 10 to 20 s on 2 cores
@@ -188,19 +187,12 @@ def test_bridge_actions_agree_with_the_translator(variant_name, make_problem, tm
 def test_random_plans_with_the_bridge_pack_never_break_the_global_rules(make_problem):
     """Local preconditions imply the global rules for the bridge actions too."""
     problem = make_problem(SMALL)
-    actions = lifted_actions(load_actions(PACKS), VARIANTS["caco"])
-    grounding = ground(problem, tuple(a.schema for a in actions))
+    specs = load_actions(PACKS)
     rng = random.Random(6)
     taken: dict[str, int] = {}
     for start in bridge_states(problem):
         for _ in range(30):
-            state = start
-            for _ in range(25):
-                choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
-                if not choices:
-                    break
-                step = rng.choice(choices)
-                state = apply(problem, state, step, check=False)
+            for step, state in random_walk(problem, specs, start, 25, rng):
                 assert check_global(problem, state) is None, step.label
                 taken[step.action.schema.spec] = taken.get(step.action.schema.spec, 0) + 1
     assert all(taken.get(name, 0) > 0 for name in ("place_post", "place_beam", "mount", "hang")), taken

@@ -5,11 +5,9 @@ from __future__ import annotations
 import random
 
 import pytest
-from differential import compare_with_translator
-from inchworm.compiler.naming import variant_steps
-from inchworm.compiler.variants import VARIANTS, lifted_actions
-from inchworm.model.grounding import build_schemas, canonical_schemas, ground
-from inchworm.simulator import apply, check_global, initial_state
+from differential import compare_with_translator, random_walk
+from inchworm.compiler.variants import VARIANTS
+from inchworm.simulator import check_global, initial_state
 
 # A rail along x at z=0, a line continuing it, a post on the line and a pillar: every paper
 # action (vertical ones included) can apply somewhere.
@@ -25,34 +23,22 @@ goal: {reach: [8, 3, 0]}
 """
 
 
-def random_states(problem, schemas, count: int, seed: int, steps: int = 12):
+def random_states(problem, specs, count: int, seed: int, steps: int = 12):
     """Distinct states met on seeded random walks of applicable actions."""
-    grounding = ground(problem, schemas)
-    actions = lifted_actions_for(schemas)
     rng = random.Random(seed)
     states = [initial_state(problem)]
     while len(states) < count:
-        state = initial_state(problem)
-        for _ in range(rng.randint(1, steps)):
-            choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
-            if not choices:
-                break
-            state = apply(problem, state, rng.choice(choices))
+        for _, state in random_walk(problem, specs, initial_state(problem), rng.randint(1, steps), rng):
+            assert check_global(problem, state) is None
             if state not in states:
                 states.append(state)
     return states[:count]
 
 
-def lifted_actions_for(schemas):
-    from inchworm.compiler.variants import LiftedAction
-
-    return tuple(LiftedAction(s, None) for s in canonical_schemas(schemas))
-
-
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco", "canco", "ncanco"])
 def test_simulator_and_translator_agree_on_random_states(variant_name, make_problem, paper_specs, tmp_path):
     problem = make_problem(WORLD)
-    states = random_states(problem, build_schemas(paper_specs), count=8, seed=7 + len(variant_name))
+    states = random_states(problem, paper_specs, count=8, seed=7 + len(variant_name))
     specs_seen = compare_with_translator(problem, paper_specs, VARIANTS[variant_name], states, tmp_path)
     assert {"insert", "traverse", "traverse_vertical", "place_ceiling", "traverse_horizontal"} <= specs_seen
 
@@ -60,17 +46,10 @@ def test_simulator_and_translator_agree_on_random_states(variant_name, make_prob
 def test_random_plans_never_break_the_global_rules(make_problem, paper_specs):
     """Local preconditions imply the global rules: checked independently after every step."""
     problem = make_problem(WORLD.replace("robots: 3", "robots: 8"))
-    actions = lifted_actions(paper_specs, VARIANTS["caco"])
-    grounding = ground(problem, tuple(a.schema for a in actions))
     rng = random.Random(2024)
     steps_taken = 0
     for _ in range(200):
-        state = initial_state(problem)
-        for _ in range(40):
-            choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
-            if not choices:
-                break
-            state = apply(problem, state, rng.choice(choices), check=False)
+        for _, state in random_walk(problem, paper_specs, initial_state(problem), 40, rng):
             assert check_global(problem, state) is None
             steps_taken += 1
     assert steps_taken > 2000
