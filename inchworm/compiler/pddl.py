@@ -14,13 +14,9 @@ from inchworm.simulator import Robot, State, initial_state
 REQUIREMENTS = ":strips :typing :negative-preconditions :disjunctive-preconditions :existential-preconditions"
 
 
-def _cell(signature: Signature, offset: Cell) -> str:
-    return signature.cell_params(offset)
-
-
 def _at(signature: Signature, rep: tuple[Cell, str]) -> str:
     robot = "?r " if signature.agent else ""
-    return f"(at_robot {robot}{_cell(signature, rep[0])} {rep[1]})"
+    return f"(at_robot {robot}{signature.cell_params(rep[0])} {rep[1]})"
 
 
 def action_text(action: LiftedAction, variant: Variant) -> str:
@@ -33,7 +29,7 @@ def action_text(action: LiftedAction, variant: Variant) -> str:
         pre += [f"(plus_one {offset_param(axis, a)} {offset_param(axis, b)})" for a, b in zip(values, values[1:])]
     if schema.draws_robot:
         angle = CANONICAL_ANGLES[schema.aperture_axis]
-        pre.append(f"(at_aperture {_cell(sig, (0, 0, 0))} {angle})")
+        pre.append(f"(at_aperture {sig.cell_params((0, 0, 0))} {angle})")
         if sig.agent:
             pre.append("(is_outside ?r)")
             eff.append("(not (is_outside ?r))")
@@ -43,19 +39,19 @@ def action_text(action: LiftedAction, variant: Variant) -> str:
     else:
         before = action.before_rep()
         pre.append(_at(sig, before))
-        pre.append(f"(not (supported {_cell(sig, (0, 0, 0))}))")
+        pre.append(f"(not (supported {sig.cell_params((0, 0, 0))}))")
         eff.append(f"(not {_at(sig, before)})")
     for cell in schema.free:
-        pre.append(f"(not (dyn_at {_cell(sig, cell)}))")
-        pre.append(f"(not (obstacle_at {_cell(sig, cell)}))")
-    pre += [f"(supported {_cell(sig, c)})" for c in schema.supported]
-    pre += [f"(dyn_at {_cell(sig, c)})" for c in schema.occupied]
+        pre.append(f"(not (dyn_at {sig.cell_params(cell)}))")
+        pre.append(f"(not (obstacle_at {sig.cell_params(cell)}))")
+    pre += [f"(supported {sig.cell_params(c)})" for c in schema.supported]
+    pre += [f"(dyn_at {sig.cell_params(c)})" for c in schema.occupied]
     eff.append(_at(sig, action.after_rep()))
     before_cells, after_cells = set(schema.before), set(schema.after)
-    eff += [f"(not (dyn_at {_cell(sig, c)}))" for c in schema.before if c not in after_cells]
-    eff += [f"(dyn_at {_cell(sig, c)})" for c in schema.after if c not in before_cells]
+    eff += [f"(not (dyn_at {sig.cell_params(c)}))" for c in schema.before if c not in after_cells]
+    eff += [f"(dyn_at {sig.cell_params(c)})" for c in schema.after if c not in before_cells]
     if schema.becomes_structure:
-        eff += [f"(supported {_cell(sig, c)})" for c in schema.after]
+        eff += [f"(supported {sig.cell_params(c)})" for c in schema.after]
     params = " ".join(f"{name} - {kind}" for name, kind in sig.parameters())
     lines = [f"  (:action {action.name}", f"    :parameters ({params})", "    :precondition (and"]
     lines += [f"      {p}" for p in pre]

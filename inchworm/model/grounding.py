@@ -34,14 +34,6 @@ class Schema:
     supported: tuple[Cell, ...]
     becomes_structure: bool
 
-    @property
-    def before_pose(self) -> Pose | None:
-        return pose_of(self.before) if self.before else None
-
-    @property
-    def after_pose(self) -> Pose:
-        return pose_of(self.after)
-
     def grid_offsets(self) -> tuple[Cell, ...]:
         """Offsets that must lie inside the grid (the mover's cells and the free ones)."""
         return tuple(dict.fromkeys(self.before + self.after + self.free))
@@ -89,10 +81,6 @@ class GroundAction:
     @property
     def before_pose(self) -> Pose | None:
         return pose_of(self.before) if self.schema.before else None
-
-    @property
-    def after_pose(self) -> Pose:
-        return pose_of(self.after)
 
 
 def _uses_v(spec: ActionSpec) -> bool:
@@ -223,9 +211,6 @@ class Grounding:
         for schema, origins in zip(self.schemas, self.origins):
             for origin in origins:
                 yield GroundAction(schema, (int(origin[0]), int(origin[1]), int(origin[2])))
-
-    def count(self) -> int:
-        return int(sum(len(o) for o in self.origins))
 
     @cached_property
     def by_mover(self) -> dict[Pose | None, tuple[GroundAction, ...]]:

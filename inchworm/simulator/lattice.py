@@ -11,7 +11,7 @@ from collections import deque
 from dataclasses import dataclass, replace
 
 from inchworm.model.geometry import Cell, Pose, is_bar, neighbours, pose_of
-from inchworm.model.grounding import GroundAction, Grounding
+from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 
 
@@ -185,13 +185,6 @@ def goal_reached(problem: Problem, state: State) -> bool:
         return False
     poses = {r.pose for r in state.robots}
     return all(p in poses for p in goal.poses)
-
-
-def applicable(grounding: Grounding, state: State) -> list[GroundAction]:
-    occupancy = state.occupancy()
-    problem = grounding.problem
-    candidates = grounding.candidates(r.pose for r in state.robots if not r.structure)
-    return [a for a in candidates if local_failure(problem, state, Step(a), occupancy) is None]
 
 
 def configuration(state: State) -> tuple[frozenset, int]:
