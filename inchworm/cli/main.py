@@ -234,6 +234,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return int(ExitCode.INTERNAL)
+    except BrokenPipeError:  # the reader went away (`inchworm ... | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return int(ExitCode.OK)
     except Exception as error:  # one line, never a traceback; INCHWORM_DEBUG=1 shows it
         if os.environ.get("INCHWORM_DEBUG"):
             raise
