@@ -46,3 +46,30 @@ class PlannerError(InchwormError):
     def __init__(self, message: str, exit_code: ExitCode) -> None:
         self.exit_code = exit_code
         super().__init__(message)
+
+
+class NoPlanError(InchwormError):
+    """The planner proved the task unsolvable or exhausted its search space."""
+
+    exit_code = ExitCode.NO_PLAN
+
+
+class LimitError(InchwormError):
+    """A time or memory limit struck before a plan was found."""
+
+    exit_code = ExitCode.LIMIT
+
+
+class PlanRejected(InchwormError):
+    """The simulator refused a plan: ``PLAN: step N (action ...): reason``."""
+
+    exit_code = ExitCode.PLAN_REJECTED
+
+    def __init__(self, replay, labels: list[str], plan_name: str) -> None:
+        self.replay = replay
+        step = replay.failed_step
+        if step is not None and 1 <= step <= len(labels):
+            message = f"{plan_name}: step {step} {labels[step - 1]}: {replay.reason}"
+        else:
+            message = f"{plan_name}: {replay.reason}"
+        super().__init__(message)

@@ -26,7 +26,7 @@ import trimesh
 from PIL import Image
 
 from conftest import EXAMPLES, run_cli
-from inchworm.cli.main import Task, build_parser
+import inchworm
 from inchworm.model.geometry import Pose
 from inchworm.model.problem import load_problem
 from inchworm.simulator import Robot, State, replay
@@ -55,8 +55,8 @@ REACH10_LABELS = REACH10_PLAN.splitlines()
 SIZE = (1280, 800)
 
 
-def _task(problem: Path) -> Task:
-    return Task.load(build_parser().parse_args(["view", str(problem)]))
+def _task(problem: Path) -> inchworm.Task:
+    return inchworm.load(problem)
 
 
 @pytest.fixture(scope="module")

@@ -6,113 +6,54 @@ import argparse
 import json
 import os
 import sys
-import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
-from inchworm.compiler import pddl
-from inchworm.compiler.naming import PlanReader
-from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
+from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
-from inchworm.dsl.spec import ActionSpec
-from inchworm.errors import ExitCode, InchwormError
-from inchworm.files import open_atomic, write_atomic
-from inchworm.model.problem import Problem, load_problem
-from inchworm.simulator import Replay, replay
+from inchworm.errors import ExitCode, InchwormError, PlanRejected
+from inchworm.files import write_atomic
+from inchworm.planner import PLANNERS
+from inchworm.task import Task, load
 
 
-@dataclass(frozen=True)
-class Task:
-    """What every command starts from: the problem, the actions and the variant."""
-
-    problem: Problem
-    specs: tuple[ActionSpec, ...]
-    variant: Variant
-    actions: tuple[LiftedAction, ...]
-
-    @staticmethod
-    def load(args: argparse.Namespace) -> Task:
-        specs = load_actions(tuple(args.actions))
-        problem = load_problem(args.problem)
-        variant = VARIANTS[args.variant]
-        return Task(problem, specs, variant, lifted_actions(specs, variant))
-
-    def reader(self) -> PlanReader:
-        return PlanReader(self.variant, self.actions)
-
-
-def _write_pddl(task: Task, outdir: Path) -> tuple[Path, Path]:
-    domain = write_atomic(outdir / "domain.pddl", pddl.domain_text(task.actions, task.variant))
-    problem = write_atomic(outdir / "problem.pddl", pddl.problem_text(task.problem, task.variant))
-    return domain, problem
-
-
-def _write_fdr(task: Task, path: Path) -> Path:
-    from inchworm.compiler.fdr import write_fdr
-
-    with open_atomic(path) as handle:
-        write_fdr(task.problem, task.actions, task.variant, handle)
-    return path
-
-
-def report_rejection(result: Replay, labels: list[str], plan_name: str) -> None:
-    """Print why a replay failed: ``PLAN: step N (action ...): reason``, as validate does."""
-    step = result.failed_step
-    if step is not None and 1 <= step <= len(labels):
-        print(f"{plan_name}: step {step} {labels[step - 1]}: {result.reason}", file=sys.stderr)
-    else:
-        print(f"{plan_name}: {result.reason}", file=sys.stderr)
+def load_task(args: argparse.Namespace) -> Task:
+    return load(args.problem, tuple(args.actions), args.variant)
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from inchworm.planner import run_planner
+    from inchworm.planner import PlanOptions
 
-    task = Task.load(args)
+    task = load_task(args)
     outdir = Path(args.output)
     (outdir / "plan.txt").unlink(missing_ok=True)  # never leave an old plan looking like this run's
-    domain, problem = _write_pddl(task, outdir)
-    if args.via == "fdr":
-        inputs = [_write_fdr(task, outdir / "output.sas")]
-    else:
-        inputs = [domain, problem]
-    result = run_planner(inputs, args.search, args.time_limit, args.memory_limit)
-    if result.plan is None:
-        print(f"no plan: the search space was exhausted ({result.seconds:.1f} s)", file=sys.stderr)
-        return ExitCode.NO_PLAN
-    with tempfile.TemporaryDirectory() as scratch:
-        raw = Path(scratch) / "sas_plan"
-        raw.write_text("\n".join(result.plan) + "\n")
-        steps = task.reader().read(raw)
-    checked = replay(task.problem, steps)
-    if not checked.ok:
-        report_rejection(checked, [s.label for s in steps], "the planner's plan")
-        return ExitCode.PLAN_REJECTED
-    plan_file = write_atomic(outdir / "plan.txt", "".join(s.label + "\n" for s in steps))
-    print(f"plan: {len(steps)} steps, found by {args.search} via {args.via} in {result.seconds:.2f} s, "
-          f"accepted by the simulator")
-    written = [domain, problem] + ([inputs[0]] if args.via == "fdr" else []) + [plan_file]
-    print("wrote " + ", ".join(map(str, written)))
+    options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
+                          memory_limit=args.memory_limit, workdir=outdir)
+    result = task.plan(options=options)
+    plan_file = write_atomic(outdir / "plan.txt", result.text())
+    print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
+    written = [outdir / "domain.pddl", outdir / "problem.pddl"]
+    written += [outdir / "output.sas"] if (outdir / "output.sas").exists() and args.via == "fdr" else []
+    print("wrote " + ", ".join(map(str, written + [plan_file])))
     return ExitCode.OK
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
-    task = Task.load(args)
+    task = load_task(args)
     outdir = Path(args.output)
     if args.format == "fdr":
-        print(f"wrote {_write_fdr(task, outdir / 'output.sas')}")
+        print(f"wrote {task.write_fdr(outdir / 'output.sas')}")
     else:
-        domain, problem = _write_pddl(task, outdir)
+        domain, problem = task.write_pddl(outdir)
         print(f"wrote {domain} and {problem}")
     return ExitCode.OK
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    task = Task.load(args)
-    steps = task.reader().read(args.plan)
-    result = replay(task.problem, steps)
+    task = load_task(args)
+    steps = task.steps(Path(args.plan))
+    result = task.validate(steps)
     if not result.ok:
-        report_rejection(result, [s.label for s in steps], str(args.plan))
-        return ExitCode.PLAN_REJECTED
+        raise PlanRejected(result, [s.label for s in steps], str(args.plan))
     print(f"{args.plan}: valid, {len(steps)} steps reach the goal")
     return ExitCode.OK
 
@@ -120,7 +61,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_stats(args: argparse.Namespace) -> int:
     from inchworm.compiler.stats import task_stats
 
-    task = Task.load(args)
+    task = load_task(args)
     stats = task_stats(task.problem, task.actions, task.variant, translator=args.translator)
     if args.json:
         print(json.dumps(stats, indent=2))
@@ -160,7 +101,7 @@ def cmd_draw(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     from inchworm.viewer.command import view
 
-    return view(args)
+    return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve)
 
 
 def _add_common(parser: argparse.ArgumentParser, variant: bool = True, actions: bool = True) -> None:
@@ -178,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     plan = commands.add_parser("plan", help="compile, plan with Fast Downward, check the plan in the simulator")
     _add_common(plan)
+    plan.add_argument("--planner", choices=sorted(PLANNERS), default="fd",
+                      help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
+                           "auto: assembly, then fd in the remaining time")
     plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")
     plan.add_argument("--search", choices=("lama", "astar-hmax"), default="lama")
     plan.add_argument("--time-limit", type=float, default=None, metavar="S")

@@ -1,5 +1,73 @@
-"""Runs Fast Downward (from PyPI's up-fast-downward) as a subprocess, with limits."""
+"""Planners behind one interface: a task and options in, simulator steps out.
 
+``PLANNERS`` is the registry that ``--planner`` reads: ``fd`` (Fast Downward on the full
+task), and the domain-specific ones registered beside it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from inchworm.errors import InputError, Position
 from inchworm.planner.fast_downward import SEARCHES, PlannerResult, driver_path, run_planner
 
-__all__ = ["SEARCHES", "PlannerResult", "driver_path", "run_planner"]
+if TYPE_CHECKING:
+    from inchworm.simulator import Step
+    from inchworm.task import Task
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """How to plan. ``time_limit`` is wall-clock seconds for the whole call."""
+
+    planner: str = "fd"
+    search: str = "lama"
+    via: str = "pddl"  # what Fast Downward reads: the PDDL (translator) or our direct FDR
+    time_limit: float | None = None
+    memory_limit: int | None = None  # MB
+    workdir: Path | None = None  # where the planner's input files go (a temporary directory when None)
+    progress: bool = False  # report long work on stderr
+
+    def remaining(self, start: float) -> float | None:
+        """The wall-clock seconds left of ``time_limit`` since ``start`` (time.monotonic())."""
+        if self.time_limit is None:
+            return None
+        return self.time_limit - (time.monotonic() - start)
+
+
+@dataclass(frozen=True)
+class Found:
+    """A plan as a planner returns it, before the simulator's replay."""
+
+    steps: tuple[Step, ...]
+    planner: str
+    detail: str = ""
+
+
+Planner = Callable[["Task", PlanOptions], Found]
+
+
+def _fd(task: Task, options: PlanOptions) -> Found:
+    from inchworm.planner.fast_downward import plan_task
+
+    return plan_task(task, options)
+
+
+PLANNERS: dict[str, Planner] = {"fd": _fd}
+
+
+def find_plan(task: Task, options: PlanOptions) -> Found:
+    """Run the planner the options name; raises NoPlanError, LimitError or PlannerError."""
+    planner = PLANNERS.get(options.planner)
+    if planner is None:
+        known = ", ".join(sorted(PLANNERS))
+        raise InputError(Position("<planner>", 1, 1), f"unknown planner '{options.planner}' (known: {known})")
+    return planner(task, options)
+
+
+__all__ = ["PLANNERS", "SEARCHES", "Found", "PlanOptions", "PlannerResult", "driver_path", "find_plan",
+           "run_planner"]

@@ -13,8 +13,13 @@ import time
 from dataclasses import dataclass
 from importlib import util
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from inchworm.errors import ExitCode, PlannerError
+from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
+
+if TYPE_CHECKING:
+    from inchworm.planner import Found, PlanOptions
+    from inchworm.task import Task
 
 SEARCHES: dict[str, tuple[list[str], list[str]]] = {  # (driver options, search options)
     "lama": (["--alias", "lama-first"], []),
@@ -73,8 +78,25 @@ def run_planner(inputs: list[Path], search: str, time_limit: float | None = None
     if code in _CPU_LIMIT_SIGNAL:
         code = 23
     if code in _LIMIT:
-        raise PlannerError(f"Fast Downward reached its {'time' if code in (21, 23) else 'memory'} limit "
-                           f"after {seconds:.1f} s", ExitCode.LIMIT)
+        raise LimitError(f"Fast Downward reached its {'time' if code in (21, 23) else 'memory'} limit "
+                           f"after {seconds:.1f} s")
     tail = "\n".join(log.strip().splitlines()[-5:])
     raise PlannerError(f"Fast Downward failed with exit code {code}: {tail}", ExitCode.INTERNAL)
 
+
+
+def plan_task(task: Task, options: PlanOptions) -> Found:
+    """Fast Downward on the full task: PDDL through its translator, or our direct FDR."""
+    from inchworm.planner import Found
+
+    with tempfile.TemporaryDirectory(prefix="inchworm-plan-") as scratch:
+        workdir = options.workdir or Path(scratch)
+        domain, problem = task.write_pddl(workdir)
+        inputs = [task.write_fdr(workdir / "output.sas")] if options.via == "fdr" else [domain, problem]
+        result = run_planner(inputs, options.search, options.time_limit, options.memory_limit)
+        if result.plan is None:
+            raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)")
+        raw = Path(scratch) / "sas_plan"
+        raw.write_text("\n".join(result.plan) + "\n")
+        steps = task.reader().read(raw)
+    return Found(tuple(steps), "fd", f"{options.search} via {options.via} in {result.seconds:.2f} s")

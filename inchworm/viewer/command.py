@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 import tempfile
@@ -11,13 +10,13 @@ from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-from inchworm.cli.main import Task, report_rejection
-from inchworm.errors import ExitCode, InputError, Position
+from inchworm.errors import ExitCode, InputError, PlanRejected, Position
 from inchworm.files import write_atomic
 from inchworm.simulator import State, initial_state, replay
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
+    from inchworm.task import PlanLike, Task
     from inchworm.viewer.scene import Scene
     from inchworm.viewer.server import Server
 
@@ -54,16 +53,15 @@ def screenshot(page: str, state: int | str = "end", size: tuple[int, int] = PNG_
             return browser.screenshot()
 
 
-def _states(task: Task, plan: str | None) -> tuple[list[State], list[str]] | None:
-    """The states the plan goes through and its step labels; None (reported) when it is rejected."""
+def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[list[State], list[str]]:
+    """The states the plan goes through and its step labels; raises PlanRejected."""
     if plan is None:
         return [initial_state(task.problem)], []
-    steps = task.reader().read(plan)
+    steps = task.steps(plan)
     labels = [s.label for s in steps]
     result = replay(task.problem, steps)
     if not result.ok:
-        report_rejection(result, labels, str(plan))
-        return None
+        raise PlanRejected(result, labels, name)
     return list(result.states), labels
 
 
@@ -99,20 +97,9 @@ def _serve(server: Server, scene: Scene) -> ExitCode:
     return ExitCode.INTERNAL
 
 
-def view(args: argparse.Namespace) -> int:
-    task = Task.load(args)
-    mesh_path = _mesh_target(args.mesh)
-    walked = _states(task, args.plan)
-    if walked is None:
-        return ExitCode.PLAN_REJECTED
-    states, labels = walked
-    if args.png is not None:
-        chromium()
-    if mesh_path is not None:
-        _export(states[-1], mesh_path, args.plan or args.problem)
-    files = args.html is not None or args.png is not None
-    if args.no_serve and not files:
-        return ExitCode.OK
+def _present(task: Task, states: list[State], labels: list[str], html: str | Path | None,
+             png: str | Path | None) -> tuple[Server, Scene]:
+    """Start meshcat's server, draw the scene, and write the page or its screenshot when asked."""
     from inchworm.viewer.page import standalone
     from inchworm.viewer.scene import build_scene, draw
     from inchworm.viewer.server import start as start_server
@@ -121,12 +108,43 @@ def view(args: argparse.Namespace) -> int:
     server = start_server()
     try:
         draw(server.vis, scene)
-        if files:
+        if html is not None or png is not None:
             page = standalone(server.vis.static_html(), scene)
-            if args.html is not None:
-                _write(Path(args.html), page)
-            if args.png is not None:
-                _write(Path(args.png), screenshot(page))
-        return ExitCode.OK if args.no_serve else _serve(server, scene)
+            if html is not None:
+                _write(Path(html), page)
+            if png is not None:
+                _write(Path(png), screenshot(page))
+    except BaseException:
+        server.stop()
+        raise
+    return server, scene
+
+
+def show(task: Task, plan: PlanLike | None = None, html: str | Path | None = None,
+         png: str | Path | None = None) -> Server:
+    """The API's view: a live meshcat viewer of the task and the plan's states.
+
+    Returns the running ``Server`` (in Jupyter it displays the viewer inline); ``.stop()`` it when done.
+    """
+    if png is not None:
+        chromium()
+    states, labels = _states(task, plan)
+    return _present(task, states, labels, html, png)[0]
+
+
+def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str | None = None,
+         png: str | None = None, no_serve: bool = False) -> int:
+    """The ``view`` command: files first, then the live server until Ctrl-C (unless ``no_serve``)."""
+    mesh_path = _mesh_target(mesh)
+    states, labels = _states(task, Path(plan) if plan else None, str(plan))
+    if png is not None:
+        chromium()
+    if mesh_path is not None:
+        _export(states[-1], mesh_path, plan or task.problem.path)
+    if no_serve and html is None and png is None:
+        return ExitCode.OK
+    server, scene = _present(task, states, labels, html, png)
+    try:
+        return ExitCode.OK if no_serve else _serve(server, scene)
     finally:
         server.stop()

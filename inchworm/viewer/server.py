@@ -51,6 +51,11 @@ class Server:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def _repr_html_(self) -> str:
+        """Jupyter shows the live viewer inline."""
+        return (f'<div style="height: 400px; width: 100%; overflow-x: auto; overflow-y: hidden; resize: both">'
+                f'<iframe src="{self.web_url}" style="width: 100%; height: 100%; border: none"></iframe></div>')
+
     def stop(self) -> None:
         with contextlib.suppress(Exception):
             self.vis.window.zmq_socket.close(linger=0)
