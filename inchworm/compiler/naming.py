@@ -15,7 +15,8 @@ from inchworm.dsl.expressions import AXES
 from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell, add
 from inchworm.model.grounding import GroundAction, Grounding, Schema
-from inchworm.simulator import State, Step
+from inchworm.model.problem import Problem
+from inchworm.simulator import State, Step, apply, initial_state
 from inchworm.simulator.lattice import local_failure
 
 
@@ -164,4 +165,38 @@ def variant_steps(actions: tuple[LiftedAction, ...], variant: Variant, grounding
             robot = None if variant.countable else mover.name
             name = Signature(action, not variant.countable).ground_name(origin, robot)
             steps.append(Step(ground_action, robot, first, None, name))
+    return steps
+
+
+def name_steps(actions: tuple[LiftedAction, ...], variant: Variant, problem: Problem,
+               ground_actions: list[GroundAction]) -> list[Step]:
+    """Name a plan found at the ground level in the variant's lifted actions, following each robot.
+
+    A ground action is matched by its behaviour (``Schema.key``); agents take the simulator's
+    robot names, countable insertions the number waiting outside, non-canonical moves the
+    lifted action whose connector 1 is where the mover's is.
+    """
+    by_key: dict[tuple, list[LiftedAction]] = {}
+    for action in actions:
+        by_key.setdefault(action.schema.key(), []).append(action)
+    agent = not variant.countable
+    state = initial_state(problem)
+    steps: list[Step] = []
+    for ground_action in ground_actions:
+        lifted = by_key.get(ground_action.schema.key())
+        if not lifted:
+            raise ValueError(f"no lifted action of variant {variant.name} behaves as {ground_action.schema.name}")
+        origin = ground_action.origin
+        if ground_action.schema.draws_robot:
+            action, first = lifted[0], None
+            robot = state.outside[0] if agent else None
+            outside = None if agent else len(state.outside)
+        else:
+            mover = state.occupancy()[ground_action.before[0]]
+            action = next(a for a in lifted if connector1(a, origin) in (None, mover.cells[0]))
+            first, robot, outside = connector1(action, origin), mover.name if agent else None, None
+        name = Signature(action, agent).ground_name(origin, robot, outside)
+        step = Step(GroundAction(action.schema, origin), robot, first, outside, name)
+        state = apply(problem, state, step, check=False)
+        steps.append(step)
     return steps

@@ -57,7 +57,13 @@ def _fd(task: Task, options: PlanOptions) -> Found:
     return plan_task(task, options)
 
 
-PLANNERS: dict[str, Planner] = {"fd": _fd}
+def _assembly(task: Task, options: PlanOptions) -> Found:
+    from inchworm.planner.assembly import plan_assembly
+
+    return plan_assembly(task, options)
+
+
+PLANNERS: dict[str, Planner] = {"fd": _fd, "assembly": _assembly}
 
 
 def find_plan(task: Task, options: PlanOptions) -> Found:

@@ -1,0 +1,39 @@
+"""The assembly planner: a build order of placements, and for each robot a shortest path.
+
+Structure never moves and nothing grips a transit robot, so robots can be delivered one
+at a time: ``search`` chooses which placement comes next, ``transit`` finds each robot's
+path over the structure as it stands, both from the one grounding. See docs/assembly.md.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+from inchworm.compiler.naming import name_steps
+from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.planner.assembly.goals import goals_of
+from inchworm.planner.assembly.search import search, stderr_report
+from inchworm.planner.assembly.transit import Moves
+
+if TYPE_CHECKING:
+    from inchworm.planner import Found, PlanOptions
+    from inchworm.task import Task
+
+
+def plan_assembly(task: Task, options: PlanOptions) -> Found:
+    """Plan by deliveries; raises NoPlanError when no one-at-a-time plan exists, LimitError at the time limit."""
+    from inchworm.planner import Found
+
+    start = time.monotonic()
+    deadline = None if options.time_limit is None else start + options.time_limit
+    if options.workdir is not None:
+        task.write_pddl(options.workdir)
+    problem = task.problem
+    moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
+    outcome = search(problem, moves, goals_of(problem), deadline, stderr_report if options.progress else None)
+    steps = name_steps(task.actions, task.variant, problem, outcome.actions)
+    seconds = time.monotonic() - start
+    return Found(tuple(steps), "assembly",
+                 f"the assembly planner in {seconds:.2f} s ({outcome.delivered} robots delivered, "
+                 f"{outcome.explored} structures explored)")

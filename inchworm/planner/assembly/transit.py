@@ -1,0 +1,113 @@
+"""Robot paths: one robot in transit over a structure that stands still.
+
+The transit graph of a structure has a node per pose a transit robot may lie at and an
+edge per ground transit action whose local preconditions hold there, checked by the
+simulator's ``local_failure`` (the one semantics). Insertions at the apertures are its
+sources, so a breadth-first search gives every pose's shortest path from outside.
+"""
+
+from __future__ import annotations
+
+from collections import ChainMap, deque
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+
+from inchworm.model.geometry import Cell, Pose, pose_of
+from inchworm.model.grounding import GroundAction, Schema, ground
+from inchworm.model.problem import Problem
+from inchworm.simulator import Robot, State, Step
+from inchworm.simulator.lattice import local_failure
+
+_WAITING = State((), ("next",))  # what an insertion's check needs: a robot waiting outside
+MOVER = "mover"
+
+
+@dataclass(frozen=True)
+class Moves:
+    """A task's ground moves by role: insertions where they fit, the others by the axis of the mover's pose."""
+
+    insertions: tuple[GroundAction, ...]
+    transit: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
+    placements: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
+
+    @staticmethod
+    def of(problem: Problem, schemas: tuple[Schema, ...]) -> Moves:
+        inserting = tuple(s for s in schemas if s.draws_robot)
+        insertions = tuple(ground(problem, inserting).actions()) if inserting else ()
+        by_axis: dict[tuple[bool, int], list[Schema]] = {}
+        for schema in schemas:
+            if not schema.draws_robot:
+                by_axis.setdefault((schema.becomes_structure, pose_of(schema.before).axis), []).append(schema)
+        role = lambda structure: tuple(tuple(by_axis.get((structure, a), ())) for a in range(3))  # noqa: E731
+        return Moves(insertions, role(False), role(True))
+
+
+def applies(problem: Problem, action: GroundAction, occupancy: Mapping[Cell, Robot]) -> bool:
+    return local_failure(problem, _WAITING, Step(action), occupancy) is None
+
+
+def carrying(pose: Pose, occupancy: Mapping[Cell, Robot]) -> Mapping[Cell, Robot]:
+    """The occupancy with the transit robot lying at ``pose`` added (the structure's own dict untouched)."""
+    mover = Robot(MOVER, pose.cells(), False)
+    return ChainMap(dict.fromkeys(mover.cells, mover), occupancy)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class Paths:
+    """Shortest transit paths from outside: how each reachable pose was first reached."""
+
+    parent: dict[Pose, tuple[Pose | None, GroundAction]]  # an insertion's pose has no parent pose
+    depth: dict[Pose, int]  # steps from outside, the insertion included
+
+    def poses(self) -> Iterator[Pose]:
+        """Reachable poses, nearest first."""
+        return iter(self.depth)
+
+    def path(self, pose: Pose) -> list[GroundAction]:
+        actions: list[GroundAction] = []
+        current: Pose | None = pose
+        while current is not None:
+            previous, action = self.parent[current]
+            actions.append(action)
+            current = previous
+        return actions[::-1]
+
+
+def shortest_paths(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robot]) -> Paths:
+    """Breadth-first over the transit graph of the robots in ``occupancy`` (which do not move)."""
+    parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
+    depth: dict[Pose, int] = {}
+    queue: deque[Pose] = deque()
+    for action in moves.insertions:
+        if action.schema.becomes_structure or not applies(problem, action, occupancy):
+            continue
+        pose = pose_of(action.after)
+        if pose not in depth:
+            parent[pose], depth[pose] = (None, action), 1
+            queue.append(pose)
+    while queue:
+        pose = queue.popleft()
+        view = carrying(pose, occupancy)
+        for schema in moves.transit[pose.axis]:
+            action = GroundAction(schema, pose.origin)
+            if not applies(problem, action, view):
+                continue
+            reached = pose_of(action.after)
+            if reached not in depth:
+                parent[reached], depth[reached] = (pose, action), depth[pose] + 1
+                queue.append(reached)
+    return Paths(parent, depth)
+
+
+def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: Mapping[Cell, Robot]
+               ) -> Iterator[tuple[Pose | None, GroundAction]]:
+    """Every placement a robot delivered along ``paths`` can make: (the pose it makes it from, the action)."""
+    for action in moves.insertions:
+        if action.schema.becomes_structure and applies(problem, action, occupancy):
+            yield None, action
+    for pose in paths.poses():
+        view = carrying(pose, occupancy)
+        for schema in moves.placements[pose.axis]:
+            action = GroundAction(schema, pose.origin)
+            if applies(problem, action, view):
+                yield pose, action
