@@ -5,6 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+QUOTE_LIMIT = 60  # characters of a quoted value shown in a message
+MESSAGE_LIMIT = 1000  # characters of a whole message
+
 
 class ExitCode(IntEnum):
     OK = 0
@@ -13,6 +16,29 @@ class ExitCode(IntEnum):
     LIMIT = 3  # time or memory limit reached
     PLAN_REJECTED = 4  # the simulator rejected a plan
     INTERNAL = 70  # a bug in inchworm or an unexpected planner failure
+    INTERRUPTED = 130  # SIGINT (Ctrl-C): 128 + 2, as shells report it
+    TERMINATED = 143  # SIGTERM: 128 + 15
+
+
+def escape(text: str) -> str:
+    """``text`` with line breaks, tabs and other control characters written as escapes."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def quote(value: object, limit: int = QUOTE_LIMIT) -> str:
+    """A value for a message: in quotes, escaped, cut to ``limit`` characters with its full length."""
+    text = value if isinstance(value, str) else str(value)
+    if len(text) > limit:
+        return f"'{escape(text[:limit])}...' ({len(text):,} characters)"
+    return f"'{escape(text)}'"
+
+
+def one_line(message: str, limit: int = MESSAGE_LIMIT) -> str:
+    """A message fit for one line of stderr: escaped, and cut when longer than ``limit``."""
+    text = escape(message)
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text):,} characters)"
 
 
 @dataclass(frozen=True)
@@ -24,7 +50,7 @@ class Position:
     column: int
 
     def __str__(self) -> str:
-        return f"{self.file}:{self.line}:{self.column}"
+        return f"{escape(self.file)}:{self.line}:{self.column}"
 
 
 class InchwormError(Exception):
@@ -38,8 +64,8 @@ class InputError(InchwormError):
 
     def __init__(self, where: Position | str, message: str) -> None:
         self.where = where
-        self.message = message
-        super().__init__(f"{where}: {message}")
+        self.message = one_line(message)
+        super().__init__(f"{where}: {self.message}")
 
 
 class PlannerError(InchwormError):
@@ -58,6 +84,10 @@ class LimitError(InchwormError):
     """A time or memory limit struck before a plan was found."""
 
     exit_code = ExitCode.LIMIT
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised from the signal handler so ``finally`` blocks clean up (like KeyboardInterrupt)."""
 
 
 class PlanRejected(InchwormError):
