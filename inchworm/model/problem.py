@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 from inchworm.dsl.expressions import AXES
 from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
+from inchworm.errors import InputError
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours
+from inchworm.model.terrain import HEIGHTMAP_KEYS, MESH_KEYS, Terrain, goal_shape, heightmap_obstacle, join, mesh_obstacle
 
 PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "goal")
 MAX_ROBOTS = 10_000
@@ -44,6 +46,7 @@ class Problem:
     obstacles: frozenset[Cell]
     structure: tuple[Pose, ...]
     goal: Goal
+    terrain: Terrain = field(default_factory=Terrain, compare=False)  # meshes to draw, voxelisation time
 
     def inside(self, cell: Cell) -> bool:
         return all(0 <= cell[i] < self.size[i] for i in range(3))
@@ -95,13 +98,26 @@ def _size(node: Node) -> tuple[int, int, int]:
     return size
 
 
-def _obstacles(node: Node, size: tuple[int, int, int]) -> frozenset[Cell]:
+OBSTACLE_KINDS = ("cells", "box", "mesh", "heightmap")
+
+
+def _obstacles(node: Node, size: tuple[int, int, int]) -> tuple[frozenset[Cell], Terrain]:
     cells: set[Cell] = set()
+    terrains: list[Terrain] = []
     for entry in sequence(node, "obstacles"):
-        items = mapping(entry, optional=("cells", "box"), what="an obstacle")
-        if len(items) != 1:
-            raise entry.fail("an obstacle is either 'cells: [...]' or 'box: {min, max}'")
-        if "cells" in items:
+        items = mapping(entry, optional=OBSTACLE_KINDS + ("scale", "offset"), what="an obstacle")
+        kinds = [k for k in items if k in OBSTACLE_KINDS]
+        if len(kinds) != 1:
+            raise entry.fail("an obstacle is one of 'cells: [...]', 'box: {min, max}', 'mesh: FILE' or 'heightmap: FILE'")
+        allowed = {"mesh": MESH_KEYS, "heightmap": HEIGHTMAP_KEYS}.get(kinds[0], kinds)
+        for key in items:
+            if key not in allowed:
+                raise InputError(entry.at(key), f"'{key}' does not apply to a '{kinds[0]}' obstacle")
+        if kinds[0] in ("mesh", "heightmap"):
+            found, terrain = (mesh_obstacle if kinds[0] == "mesh" else heightmap_obstacle)(items, size)
+            cells.update(found)
+            terrains.append(terrain)
+        elif "cells" in items:
             for c in sequence(items["cells"], "cells"):
                 cells.add(_inside(_cell(c, "a cell"), c, size, "obstacle cell"))
         else:
@@ -111,7 +127,7 @@ def _obstacles(node: Node, size: tuple[int, int, int]) -> frozenset[Cell]:
             if any(low[i] > high[i] for i in range(3)):
                 raise corners["max"].fail("box max must not be below min on any axis")
             cells.update(box(low, high))
-    return frozenset(cells)
+    return frozenset(cells), join(terrains)
 
 
 def _inside(cell: Cell, node: Node, size: tuple[int, int, int], what: str) -> Cell:
@@ -120,16 +136,19 @@ def _inside(cell: Cell, node: Node, size: tuple[int, int, int], what: str) -> Ce
     return cell
 
 
-def _goal(node: Node, size: tuple[int, int, int]) -> Goal:
+def _goal(node: Node, size: tuple[int, int, int]) -> tuple[Goal, Terrain]:
     items = mapping(node, optional=("reach", "occupied", "robots"), what="the goal")
     if not items:
         raise node.fail("the goal needs 'reach', 'occupied' or 'robots'")
     reach = _inside(_cell(items["reach"], "reach"), items["reach"], size, "reach target") if "reach" in items else None
-    occupied = tuple(
-        _inside(_cell(c, "a cell"), c, size, "goal cell") for c in sequence(items.get("occupied", Node([], node.pos)), "occupied")
-    )
+    occupied_node = items.get("occupied", Node([], node.pos))
+    if isinstance(occupied_node.value, dict):
+        occupied, shape = goal_shape(occupied_node, size)
+    else:
+        cells = sequence(occupied_node, "occupied")
+        occupied, shape = tuple(_inside(_cell(c, "a cell"), c, size, "goal cell") for c in cells), Terrain()
     poses = tuple(_pose(p, "a goal robot") for p in sequence(items.get("robots", Node([], node.pos)), "robots"))
-    return Goal(reach, occupied, poses)
+    return Goal(reach, occupied, poses), shape
 
 
 def parse_problem(root: Node) -> Problem:
@@ -139,11 +158,12 @@ def parse_problem(root: Node) -> Problem:
     robots = integer(items["robots"], "robots", minimum=0)
     if robots > MAX_ROBOTS:
         raise items["robots"].fail(f"robots must be at most {MAX_ROBOTS}")
-    obstacles = _obstacles(items["obstacles"], size) if "obstacles" in items else frozenset()
+    obstacles, terrain = _obstacles(items["obstacles"], size) if "obstacles" in items else (frozenset(), Terrain())
     apertures = tuple(Aperture(_pose(n, "an aperture")) for n in sequence(items["apertures"], "apertures"))
     structure_nodes = sequence(items["structure"], "structure") if "structure" in items else []
     structure = tuple(_pose(n, "a structure robot") for n in structure_nodes)
-    problem = Problem(file, size, robots, apertures, obstacles, structure, _goal(items["goal"], size))
+    goal, shape = _goal(items["goal"], size)
+    problem = Problem(file, size, robots, apertures, obstacles, structure, goal, join([terrain, shape]))
     _check_layout(problem, items, structure_nodes)
     return problem
 
