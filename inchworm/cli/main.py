@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from inchworm.cli.schedule import cmd_schedule
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm.errors import ExitCode, InchwormError, PlanRejected
@@ -26,6 +27,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     task = load_task(args)
     outdir = Path(args.output)
     (outdir / "plan.txt").unlink(missing_ok=True)  # never leave an old plan looking like this run's
+    (outdir / "schedule.json").unlink(missing_ok=True)
     options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
                           memory_limit=args.memory_limit, workdir=outdir)
     result = task.plan(options=options)
@@ -33,7 +35,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
     print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
     written = [outdir / "domain.pddl", outdir / "problem.pddl"]
     written += [outdir / "output.sas"] if (outdir / "output.sas").exists() and args.via == "fdr" else []
-    print("wrote " + ", ".join(map(str, written + [plan_file])))
+    written += [plan_file]
+    if args.schedule:
+        from inchworm.cli.schedule import one_line, schedule_of, write_schedule
+
+        schedule = schedule_of(task, result.simulator_steps)
+        written.append(write_schedule(schedule, outdir / "schedule.json"))
+        print(one_line(schedule))
+    print("wrote " + ", ".join(map(str, written)))
     return ExitCode.OK
 
 
@@ -49,7 +58,13 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from inchworm.simulator.schedule import is_schedule_file
+
     task = load_task(args)
+    if is_schedule_file(args.plan):
+        from inchworm.cli.schedule import validate_schedule_file
+
+        return validate_schedule_file(task, args.plan)
     steps = task.steps(Path(args.plan))
     result = task.validate(steps)
     if not result.ok:
@@ -127,6 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--time-limit", type=float, default=None, metavar="S")
     plan.add_argument("--memory-limit", type=int, default=None, metavar="MB")
     plan.add_argument("-o", "--output", default="inchworm-out", metavar="OUTDIR")
+    plan.add_argument("--schedule", action="store_true",
+                      help="also write OUTDIR/schedule.json: the plan in parallel time steps (docs/schedules.md)")
     plan.set_defaults(run=cmd_plan)
 
     compile_ = commands.add_parser("compile", help="write PDDL or FDR for a variant")
@@ -135,10 +152,18 @@ def build_parser() -> argparse.ArgumentParser:
     compile_.add_argument("-o", "--output", default="inchworm-out", metavar="OUTDIR")
     compile_.set_defaults(run=cmd_compile)
 
-    validate = commands.add_parser("validate", help="replay a plan in the simulator")
+    validate = commands.add_parser("validate", help="replay a plan (or check a schedule) in the simulator")
     _add_common(validate)
-    validate.add_argument("plan", metavar="PLAN")
+    validate.add_argument("plan", metavar="PLAN|SCHEDULE.json")
     validate.set_defaults(run=cmd_validate)
+
+    schedule = commands.add_parser("schedule", help="group a plan's steps into parallel time steps")
+    _add_common(schedule)
+    schedule.add_argument("plan", metavar="PLAN")
+    schedule.add_argument("-o", "--output", default=None, metavar="FILE",
+                          help="default schedule.json (schedule.csv with --csv); '-' for stdout")
+    schedule.add_argument("--csv", action="store_true", help="write one CSV row per step instead of JSON")
+    schedule.set_defaults(run=cmd_schedule)
 
     stats = commands.add_parser("stats", help="sizes of the compiled task")
     _add_common(stats)

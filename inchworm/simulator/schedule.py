@@ -1,0 +1,464 @@
+"""Parallel schedules: a plan's steps grouped into time steps whose steps are independent.
+
+A step's footprint is every cell its ground action reads or writes (``before``, ``after``,
+``free``, ``occupied``, ``supported``, all from the grounding) and, for insertions, the
+robots waiting outside. Two steps conflict when their footprints meet; conflicting steps
+keep their plan order and each step goes into the earliest time step after all the
+conflicting steps before it (ASAP layering). Within a time step no two footprints meet, so
+each step sees the same cells whatever the order, and every interleaving is the same valid
+plan: ``check_schedule`` proves it by the pairwise check plus replays in the simulator.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from itertools import combinations
+from pathlib import Path
+from typing import Any, Protocol
+
+from inchworm.errors import InputError, Position
+from inchworm.model.geometry import Cell
+from inchworm.simulator.lattice import (
+    Replay, State, Step, StepError, apply, check_global, goal_reached, initial_state, replay,
+)
+
+FORMAT = "inchworm-schedule/1"
+OUTSIDE = "outside"  # the footprint token of the robots waiting outside: it orders every insertion
+
+
+def reads(step: Step) -> frozenset:
+    """What the step's preconditions look at: its mover, the cells to keep free and to grip."""
+    action = step.action
+    token = {OUTSIDE} if action.schema.draws_robot else set()
+    return frozenset(action.before + action.free + action.occupied + action.supported) | token
+
+
+def writes(step: Step) -> frozenset:
+    """What the step changes: the mover's cells before and after, and the robots outside."""
+    action = step.action
+    token = {OUTSIDE} if action.schema.draws_robot else set()
+    return frozenset(action.before + action.after) | token
+
+
+def footprint(step: Step) -> frozenset:
+    return reads(step) | writes(step)
+
+
+def asap_times(steps: Sequence[Step]) -> list[int]:
+    """The 1-based time step of each plan step: one after the latest earlier step it conflicts with."""
+    latest: dict[Any, int] = {}
+    times = []
+    for step in steps:
+        cells = footprint(step)
+        time = 1 + max((latest.get(c, 0) for c in cells), default=0)
+        for cell in cells:
+            latest[cell] = time
+        times.append(time)
+    return times
+
+
+def group(steps: Sequence[Step], times: Sequence[int]) -> list[list[Step]]:
+    """The steps of each time step, in plan order within a time step."""
+    layers: list[list[Step]] = [[] for _ in range(max(times, default=0))]
+    for step, time in zip(steps, times):
+        layers[time - 1].append(step)
+    return layers
+
+
+def _fmt(cell: Any) -> str:
+    return "the robots outside" if cell == OUTSIDE else f"cell ({cell[0]},{cell[1]},{cell[2]})"
+
+
+def conflict(first: Step, second: Step) -> str | None:
+    """Why ``second`` cannot share a time step with ``first`` (which comes before it), or None."""
+    for cell in sorted(writes(first) & reads(second), key=str):
+        return f"the second reads {_fmt(cell)}, which the first changes"
+    for cell in sorted(reads(first) & writes(second), key=str):
+        return f"the second changes {_fmt(cell)}, which the first reads"
+    for cell in sorted(footprint(first) & footprint(second), key=str):
+        return f"both grip {_fmt(cell)}"
+    return None
+
+
+@dataclass(frozen=True)
+class Scheduled:
+    """One step in a schedule: which plan step, its robot, and the robot's connectors (connector 1 first)."""
+
+    step: int  # 1-based number in the plan
+    time: int  # 1-based time step
+    action: str  # the ground action, as in the plan file
+    robot: str
+    before: tuple[Cell, ...]  # () for an insertion: the robot comes from outside
+    after: tuple[Cell, ...]
+    structure: bool  # the robot becomes part of the structure
+
+    @property
+    def name(self) -> str:
+        """The action's name without arguments."""
+        return self.action.strip("()").split()[0]
+
+
+@dataclass(frozen=True)
+class Timeline:
+    robot: str
+    entries: tuple[Scheduled, ...]
+
+    @property
+    def busy(self) -> int:
+        return len(self.entries)
+
+    @property
+    def first(self) -> int:
+        return self.entries[0].time
+
+    @property
+    def last(self) -> int:
+        return self.entries[-1].time
+
+
+@dataclass(frozen=True)
+class Schedule:
+    problem: str
+    variant: str
+    time_steps: tuple[tuple[Scheduled, ...], ...]
+
+    @property
+    def makespan(self) -> int:
+        return len(self.time_steps)
+
+    @property
+    def plan_length(self) -> int:
+        return sum(len(t) for t in self.time_steps)
+
+    def entries(self) -> list[Scheduled]:
+        return [entry for actions in self.time_steps for entry in actions]
+
+    def timelines(self) -> tuple[Timeline, ...]:
+        """Each robot's actions in time order, robots in the order they first act."""
+        by_robot: dict[str, list[Scheduled]] = {}
+        for entry in self.entries():
+            by_robot.setdefault(entry.robot, []).append(entry)
+        return tuple(Timeline(robot, tuple(entries)) for robot, entries in by_robot.items())
+
+    def utilisation(self) -> float:
+        """The share of robot-time steps spent acting, over the robots that act and the whole makespan."""
+        robots = len(self.timelines())
+        return self.plan_length / (robots * self.makespan) if robots else 0.0
+
+    def summary(self) -> dict[str, int | float]:
+        """The figures ``inchworm schedule`` prints: makespan against plan length, robots, utilisation."""
+        return {
+            "plan_length": self.plan_length,
+            "makespan": self.makespan,
+            "makespan_ratio": round(self.makespan / self.plan_length, 4) if self.plan_length else 0.0,
+            "robots": len(self.timelines()),
+            "utilisation": round(self.utilisation(), 4),
+            "max_parallel": max((len(t) for t in self.time_steps), default=0),
+        }
+
+
+def build_schedule(problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
+                   variant: str = "") -> tuple[Schedule, ScheduleCheck]:
+    """Check the time steps (``check_schedule``) and name each step's robot and cells from the replay.
+
+    ``numbers`` are the plan numbers of the steps (default: their order in the schedule).
+    """
+    numbers = _count(layers) if numbers is None else numbers
+    checked = check_schedule(problem, layers, numbers)
+    states = checked.states
+    time_steps = []
+    index = 0
+    for time, (layer, layer_numbers) in enumerate(zip(layers, numbers), 1):
+        entries = []
+        for step, number in zip(layer, layer_numbers):
+            if index + 1 >= len(states):
+                break
+            entries.append(_entry(states[index], states[index + 1], step, number, time))
+            index += 1
+        time_steps.append(tuple(entries))
+    return Schedule(problem.path, variant, tuple(time_steps)), checked
+
+
+def _entry(state: State, after: State, step: Step, number: int, time: int) -> Scheduled:
+    action = step.action
+    if action.schema.draws_robot:
+        moved = after.robots[-1]
+        before: tuple[Cell, ...] = ()
+    else:
+        mover = state.occupancy()[action.before[0]]
+        moved = next(r for r in after.robots if r.name == mover.name)
+        before = mover.cells
+    return Scheduled(number, time, step.label, moved.name, before, moved.cells, moved.structure)
+
+
+def schedule_plan(problem, steps: Sequence[Step], variant: str = "") -> tuple[Schedule, ScheduleCheck]:
+    """The ASAP schedule of a plan, checked; ``check.ok`` is False when the plan itself fails."""
+    times = asap_times(steps)
+    numbers = group(range(1, len(steps) + 1), times)
+    return build_schedule(problem, group(steps, times), numbers, variant)
+
+
+@dataclass(frozen=True)
+class ScheduleCheck:
+    """The check of a schedule: the states after each step in schedule order, and the first failure."""
+
+    states: tuple[State, ...]
+    failed_time: int | None = None  # 1-based time step (0: the initial state; makespan + 1: the goal)
+    failed_step: int | None = None  # 1-based position in schedule order
+    reason: str = ""  # names the time step and the steps by their plan numbers
+
+    @property
+    def ok(self) -> bool:
+        return self.failed_time is None
+
+    def as_replay(self) -> Replay:
+        return Replay(self.states, None if self.ok else (self.failed_step or len(self.states)), self.reason)
+
+
+def check_schedule(problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
+                   require_goal: bool = True) -> ScheduleCheck:
+    """Every interleaving of every time step is valid, and the last reaches the goal.
+
+    Pairwise disjoint footprints make each step's cells the same whatever runs first in its
+    time step; the simulator then replays the schedule in order and each time step reversed
+    (the global rules checked after every step), and both orders must end in the same state.
+    ``numbers`` name the steps in messages (default: their order in the schedule).
+    """
+    if numbers is None:
+        numbers = _count(layers)
+    state = initial_state(problem)
+    start = check_global(problem, state)
+    if start is not None:
+        return ScheduleCheck((state,), 0, None, f"the initial state breaks the global rules: {start}")
+    states = [state]
+    for time, (layer, names) in enumerate(zip(layers, numbers), 1):
+        first = len(states)
+        name = lambda k: f"step {names[k]} {layer[k].label}"  # noqa: E731
+        for i, j in combinations(range(len(layer)), 2):
+            why = conflict(layer[i], layer[j])
+            if why is not None:
+                return ScheduleCheck(tuple(states), time, first + j,
+                                     f"time step {time}: {name(i)} and {name(j)} are not independent: {why}")
+        begin = state
+        for k, step in enumerate(layer):
+            try:
+                state = apply(problem, state, step)
+            except StepError as error:
+                return ScheduleCheck(tuple(states), time, first + k, f"time step {time}, {name(k)}: {error}")
+            states.append(state)
+        reverse = begin
+        for k in reversed(range(len(layer))):
+            try:
+                reverse = apply(problem, reverse, layer[k])
+            except StepError as error:
+                return ScheduleCheck(tuple(states), time, first + k,
+                                     f"time step {time}, {name(k)}, taken in reverse order: {error}")
+        if set(reverse.robots) != set(state.robots) or reverse.outside != state.outside:
+            return ScheduleCheck(tuple(states), time, first,
+                                 f"time step {time}: its steps end in different states in reverse order")
+    if require_goal and not goal_reached(problem, state):
+        return ScheduleCheck(tuple(states), len(layers) + 1, None, "the schedule ends without reaching the goal")
+    return ScheduleCheck(tuple(states))
+
+
+def _count(layers: Sequence[Sequence[Step]]) -> list[list[int]]:
+    counter = iter(range(1, sum(len(layer) for layer in layers) + 1))
+    return [[next(counter) for _ in layer] for layer in layers]
+
+
+# --- the schedule file ---------------------------------------------------------------------
+
+
+def _cells(cells: tuple[Cell, ...]) -> list[list[int]]:
+    return [list(c) for c in cells]
+
+
+def _entry_json(entry: Scheduled) -> dict:
+    return {"step": entry.step, "robot": entry.robot, "action": entry.action,
+            "before": _cells(entry.before), "after": _cells(entry.after), "structure": entry.structure}
+
+
+def to_json(schedule: Schedule) -> dict:
+    """The schedule as the JSON object documented in docs/schedules.md."""
+    makespan = schedule.makespan
+    return {
+        "format": FORMAT,
+        "problem": schedule.problem,
+        "variant": schedule.variant,
+        **schedule.summary(),
+        "time_steps": [{"time": time, "actions": [_entry_json(e) for e in actions]}
+                       for time, actions in enumerate(schedule.time_steps, 1)],
+        "timelines": {
+            line.robot: {"busy": line.busy, "first": line.first, "last": line.last,
+                         "utilisation": round(line.busy / makespan, 4),
+                         "actions": [{"time": e.time, "step": e.step, "action": e.action} for e in line.entries]}
+            for line in schedule.timelines()
+        },
+    }
+
+
+def dumps(schedule: Schedule) -> str:
+    """The JSON text: indented, one action per line, so diffs and error positions stay readable."""
+    data = to_json(schedule)
+    one = lambda value: json.dumps(value, separators=(", ", ": "))  # noqa: E731
+    lines = ["{"]
+    for key in [k for k in data if k not in ("time_steps", "timelines")]:
+        lines.append(f"  {one(key)}: {one(data[key])},")
+    lines.append('  "time_steps": [')
+    for n, time_step in enumerate(data["time_steps"]):
+        lines.append(f'    {{"time": {time_step["time"]}, "actions": [')
+        actions = [f"      {one(a)}" for a in time_step["actions"]]
+        lines.append(",\n".join(actions))
+        lines.append("    ]}" + ("," if n + 1 < len(data["time_steps"]) else ""))
+    lines.append("  ],")
+    lines.append('  "timelines": {')
+    robots = [f"    {one(robot)}: {one(line)}" for robot, line in data["timelines"].items()]
+    lines.append(",\n".join(robots))
+    lines.append("  }")
+    lines.append("}")
+    return "\n".join(line for line in lines if line) + "\n"
+
+
+def from_json(data: dict) -> Schedule:
+    """The schedule a ``to_json`` object describes (its derived figures are recomputed)."""
+    time_steps = tuple(
+        tuple(Scheduled(a["step"], item["time"], a["action"], a["robot"], tuple(map(tuple, a["before"])),
+                        tuple(map(tuple, a["after"])), a["structure"]) for a in item["actions"])
+        for item in data["time_steps"])
+    return Schedule(data["problem"], data["variant"], time_steps)
+
+
+CSV_FIELDS = ("time", "step", "robot", "action", "name", "before", "after", "structure")
+
+
+def to_csv(schedule: Schedule) -> str:
+    """One row per step, in time order; cells as ``x y z`` joined by ``;``, connector 1 first."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(CSV_FIELDS)
+    cells = lambda cs: ";".join(" ".join(map(str, c)) for c in cs)  # noqa: E731
+    for e in schedule.entries():
+        writer.writerow([e.time, e.step, e.robot, e.action, e.name, cells(e.before), cells(e.after),
+                         str(e.structure).lower()])
+    return buffer.getvalue()
+
+
+def is_schedule_file(path: Path | str) -> bool:
+    """A schedule is JSON (its first character ``{``); a plan file starts with ``(`` or ``;``."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            head = handle.read(4096).lstrip()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return head.startswith("{")
+
+
+class StepReader(Protocol):
+    def step(self, line: str, where: Position) -> Step: ...
+
+
+@dataclass(frozen=True)
+class ScheduleFile:
+    """A schedule read from a file: its steps per time step and what the file says of each."""
+
+    path: str
+    layers: tuple[tuple[Step, ...], ...]
+    numbers: tuple[tuple[int, ...], ...]
+    claims: tuple[tuple[dict, ...], ...]  # the file's robot/before/after/structure per step
+    data: dict
+
+
+def _locate(text: str, path: str, keys: Sequence[str | int]) -> Position:
+    """Where the value at ``keys`` lies in the JSON text (YAML's parser remembers positions)."""
+    from inchworm.dsl.source import parse_yaml
+
+    node = parse_yaml(text, path)
+    for key in keys:
+        if isinstance(node.value, dict) and key in node.value:
+            node = node.value[key]
+        elif isinstance(node.value, list) and isinstance(key, int) and key < len(node.value):
+            node = node.value[key]
+        else:
+            break
+    return node.pos
+
+
+def read_schedule(path: Path | str, reader: StepReader) -> ScheduleFile:
+    """Read a schedule file's time steps into simulator steps; bad input raises ``InputError``."""
+    path = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise InputError(Position(path, 1, 1), f"cannot read schedule: {error.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputError(Position(path, 1, 1), "the schedule is not UTF-8 text") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(Position(path, error.lineno, error.colno), f"malformed JSON: {error.msg}") from None
+
+    def fail(keys: Sequence[str | int], message: str) -> InputError:
+        return InputError(_locate(text, path, keys), message)
+
+    if not isinstance(data, dict) or not isinstance(data.get("time_steps"), list):
+        raise fail([], "a schedule is a JSON object with a list 'time_steps' (see docs/schedules.md)")
+    if data.get("format", FORMAT) != FORMAT:
+        raise fail(["format"], f"unknown schedule format '{data['format']}' (expected '{FORMAT}')")
+    layers, numbers, claims = [], [], []
+    count = 0
+    for t, item in enumerate(data["time_steps"]):
+        where = ["time_steps", t]
+        if not isinstance(item, dict) or not isinstance(item.get("actions"), list):
+            raise fail(where, "a time step is an object with a list 'actions'")
+        if item.get("time", t + 1) != t + 1:
+            raise fail(where + ["time"], f"time steps are numbered 1, 2, ...: expected {t + 1}")
+        steps, step_numbers, step_claims = [], [], []
+        for k, action in enumerate(item["actions"]):
+            spot = where + ["actions", k]
+            if not isinstance(action, dict) or not isinstance(action.get("action"), str):
+                raise fail(spot, "an action is an object with the ground action as text in 'action'")
+            try:
+                steps.append(reader.step(action["action"], Position(path, 1, 1)))
+            except InputError as error:
+                raise fail(spot + ["action"], error.message) from None
+            count += 1
+            number = action.get("step", count)
+            if isinstance(number, bool) or not isinstance(number, int) or number < 1:
+                raise fail(spot + ["step"], "'step' must be a plan step number (1, 2, ...)")
+            step_numbers.append(number)
+            step_claims.append({k: action[k] for k in ("robot", "before", "after", "structure") if k in action})
+        layers.append(tuple(steps))
+        numbers.append(tuple(step_numbers))
+        claims.append(tuple(step_claims))
+    flat = [n for layer in numbers for n in layer]
+    if sorted(flat) != list(range(1, len(flat) + 1)):
+        raise fail(["time_steps"], "the 'step' numbers must be 1 to the number of steps, each once")
+    return ScheduleFile(path, tuple(layers), tuple(numbers), tuple(claims), data)
+
+
+def claim_mismatch(schedule: Schedule, claims: Sequence[Sequence[dict]]) -> tuple[Scheduled, str] | None:
+    """The first step whose robot or cells in the file differ from the simulator's, and how."""
+    for actions, layer_claims in zip(schedule.time_steps, claims):
+        for entry, claim in zip(actions, layer_claims):
+            actual = _entry_json(entry)
+            for key, value in claim.items():
+                if value != actual[key]:
+                    return entry, f"the schedule says {key} {json.dumps(value)}, the simulator gives {json.dumps(actual[key])}"
+    return None
+
+
+def validate_schedule(problem, file: ScheduleFile, variant: str = "") -> tuple[Schedule, ScheduleCheck]:
+    """Check a schedule file: its time steps (``check_schedule``), then the robots and cells it names."""
+    schedule, checked = build_schedule(problem, file.layers, file.numbers, variant)
+    if checked.ok:
+        mismatch = claim_mismatch(schedule, file.claims)
+        if mismatch is not None:
+            entry, why = mismatch
+            position = schedule.entries().index(entry) + 1
+            checked = replace(checked, failed_time=entry.time, failed_step=position,
+                              reason=f"time step {entry.time}, step {entry.step} {entry.action}: {why}")
+    return schedule, checked
