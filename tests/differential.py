@@ -17,20 +17,21 @@ from inchworm.simulator import State, Step, apply
 
 
 @lru_cache(maxsize=8)
-def _caco(problem, specs):
-    actions = lifted_actions(specs, VARIANTS["caco"])
-    return actions, ground(problem, tuple(a.schema for a in actions))
+def _grounded(problem, specs, variant: Variant):
+    actions = lifted_actions(specs, variant)
+    return actions, ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
 
 
-def random_walk(problem, specs, start: State, steps: int, rng: random.Random) -> Iterator[tuple[Step, State]]:
-    """A seeded random walk of applicable CaCo steps from ``start``: each step and the state after it.
+def random_walk(problem, specs, start: State, steps: int, rng: random.Random,
+                variant: Variant = VARIANTS["caco"]) -> Iterator[tuple[Step, State]]:
+    """A seeded random walk of applicable steps of a variant (CaCo by default) from ``start``: each step and the state after it.
 
     The simulator's own global check is off, so callers check the global rules themselves.
     """
-    actions, grounding = _caco(problem, tuple(specs))
+    actions, grounding = _grounded(problem, tuple(specs), variant)
     state = start
     for _ in range(steps):
-        choices = variant_steps(actions, VARIANTS["caco"], grounding, state)
+        choices = variant_steps(actions, variant, grounding, state)
         if not choices:
             return
         step = rng.choice(choices)

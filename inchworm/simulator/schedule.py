@@ -162,13 +162,13 @@ class Schedule:
 
 
 def build_schedule(problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
-                   variant: str = "") -> tuple[Schedule, ScheduleCheck]:
+                   variant: str = "", require_goal: bool = True) -> tuple[Schedule, ScheduleCheck]:
     """Check the time steps (``check_schedule``) and name each step's robot and cells from the replay.
 
     ``numbers`` are the plan numbers of the steps (default: their order in the schedule).
     """
     numbers = _count(layers) if numbers is None else numbers
-    checked = check_schedule(problem, layers, numbers)
+    checked = check_schedule(problem, layers, numbers, require_goal)
     states = checked.states
     time_steps = []
     index = 0
@@ -195,11 +195,12 @@ def _entry(state: State, after: State, step: Step, number: int, time: int) -> Sc
     return Scheduled(number, time, step.label, moved.name, before, moved.cells, moved.structure)
 
 
-def schedule_plan(problem, steps: Sequence[Step], variant: str = "") -> tuple[Schedule, ScheduleCheck]:
+def schedule_plan(problem, steps: Sequence[Step], variant: str = "",
+                  require_goal: bool = True) -> tuple[Schedule, ScheduleCheck]:
     """The ASAP schedule of a plan, checked; ``check.ok`` is False when the plan itself fails."""
     times = asap_times(steps)
     numbers = group(range(1, len(steps) + 1), times)
-    return build_schedule(problem, group(steps, times), numbers, variant)
+    return build_schedule(problem, group(steps, times), numbers, variant, require_goal)
 
 
 @dataclass(frozen=True)
