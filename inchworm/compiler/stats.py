@@ -75,6 +75,10 @@ def task_stats(problem: Problem, actions: tuple[LiftedAction, ...], variant: Var
         "grounded_operators_source": "inchworm grounding: every geometric fit, before reachability pruning",
         "fact_bits": fact_bits(problem, variant),
         "paper_state_bits": paper_state_bits(variant, X) if cubic and problem.robots == X else None,
+        "obstacle_cells": len(problem.obstacles),
+        "terrain_meshes": len(problem.terrain.surfaces),
+        "terrain_load_seconds": round(problem.terrain.load_seconds, 4),
+        "voxelise_seconds": round(problem.terrain.voxelise_seconds, 4),
     }
     fdr = _fdr_summary(problem, actions, variant)
     stats.update({

@@ -16,6 +16,7 @@ from inchworm.simulator import State, initial_state, replay
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
+    from inchworm.model.problem import Problem
     from inchworm.task import PlanLike, Task
     from inchworm.viewer.scene import Scene
     from inchworm.viewer.server import Server
@@ -65,14 +66,18 @@ def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[
     return list(result.states), labels
 
 
-def _export(state: State, path: Path, source: str) -> None:
-    """Write the robots of the final state as a mesh in lattice units."""
-    from inchworm.viewer.meshes import coloured_robots
+def _export(problem: Problem, state: State, path: Path, source: str) -> None:
+    """Write the robots of the final state, and the problem's terrain meshes, as one mesh in lattice units."""
+    import trimesh
 
-    mesh = coloured_robots([r.cells for r in state.robots if r.structure],
-                           [r.cells for r in state.robots if not r.structure])
-    if not len(mesh.faces):
-        raise InputError(Position(source, 1, 1), "the final state holds no robot to export")
+    from inchworm.viewer.meshes import coloured_robots, coloured_surfaces
+
+    robots = coloured_robots([r.cells for r in state.robots if r.structure],
+                             [r.cells for r in state.robots if not r.structure])
+    parts = [m for m in [robots, *coloured_surfaces(problem.terrain.surfaces)] if len(m.faces)]
+    if not parts:
+        raise InputError(Position(source, 1, 1), "the final state holds no robot (and the problem no mesh) to export")
+    mesh = trimesh.util.concatenate(parts)
     _write(path, mesh.export(file_type=MESH_FORMATS[path.suffix.lower()]))
 
 
@@ -140,7 +145,7 @@ def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str
     if png is not None:
         chromium()
     if mesh_path is not None:
-        _export(states[-1], mesh_path, plan or task.problem.path)
+        _export(task.problem, states[-1], mesh_path, plan or task.problem.path)
     if no_serve and html is None and png is None:
         return ExitCode.OK
     server, scene = _present(task, states, labels, html, png)

@@ -14,6 +14,7 @@ import numpy as np
 import trimesh
 
 from inchworm.model.geometry import DIRECTIONS, ROBOT_LENGTH, Cell, Pose, add
+from inchworm.model.terrain import Surface
 from inchworm.viewer import palette
 
 CONNECTOR = 0.84  # edge of a connector cube; the gap between two cubes is 1 - CONNECTOR
@@ -128,6 +129,17 @@ def cell_surface(cells: Iterable[Cell]) -> trimesh.Trimesh:
     return trimesh.Trimesh(vertices, faces, process=False)
 
 
+def surface_mesh(surface: Surface) -> trimesh.Trimesh:
+    """A terrain or goal mesh from the problem file, in lattice units."""
+    return trimesh.Trimesh(surface.vertices, surface.faces, process=False)
+
+
+def coloured_surfaces(surfaces: Sequence[Surface]) -> list[trimesh.Trimesh]:
+    """The problem's meshes with translucent face colours, as the viewer draws them."""
+    styles = {"obstacle": palette.TERRAIN, "goal": palette.GOAL_SHAPE}
+    return [coloured(surface_mesh(s), styles[s.role].rgb, styles[s.role].opacity) for s in surfaces]
+
+
 def box_corners(low: Sequence[float], high: Sequence[float]) -> np.ndarray:
     """The 8 corners of an axis-aligned box; bit ``k`` of a corner's index picks ``high`` on axis ``k``."""
     return np.array([[(low, high)[i >> k & 1][k] for k in range(3)] for i in range(8)], dtype=float)
@@ -153,11 +165,11 @@ def floor_lines(size: Sequence[int]) -> np.ndarray:
     return np.array(xs + ys, dtype=float).reshape(-1, 2, 3)
 
 
-def coloured(mesh: trimesh.Trimesh, rgb: Sequence[float]) -> trimesh.Trimesh:
+def coloured(mesh: trimesh.Trimesh, rgb: Sequence[float], opacity: float = 1.0) -> trimesh.Trimesh:
     """A copy of ``mesh`` with every face in one colour (components in 0..1)."""
     result = mesh.copy()
     if len(result.faces):
-        rgba = np.array([*(round(255 * c) for c in rgb), 255], dtype=np.uint8)
+        rgba = np.array([*(round(255 * c) for c in rgb), round(255 * opacity)], dtype=np.uint8)
         result.visual.face_colors = np.tile(rgba, (len(result.faces), 1))
     return result
 

@@ -137,6 +137,9 @@ def world_parts(problem: Problem) -> list[Part]:
     ]
     if problem.obstacles:
         parts.append(Part(f"{ROOT}/world/obstacles", palette.OBSTACLE, meshes.cell_surface(problem.obstacles)))
+    for index, surface in enumerate(problem.terrain.surfaces):
+        style = palette.TERRAIN if surface.role == "obstacle" else palette.GOAL_SHAPE
+        parts.append(Part(f"{ROOT}/world/terrain/{index:02d}", style, meshes.surface_mesh(surface)))
     if goal.reach is not None:
         target = trimesh.creation.icosphere(subdivisions=1, radius=0.32)
         target.apply_translation(goal.reach)
@@ -168,10 +171,13 @@ def _legend_styles(problem: Problem) -> list[Style]:
     styles = [palette.STRUCTURE, palette.TRANSIT, palette.CONNECTOR1, palette.RAIL, palette.APERTURE]
     if problem.obstacles:
         styles.append(palette.OBSTACLE)
+    roles = {s.role for s in problem.terrain.surfaces}
+    styles += [palette.TERRAIN] if "obstacle" in roles else []
     if problem.goal.reach is not None:
         styles += [palette.GOAL_TARGET, palette.GOAL_REACH]
     if problem.goal.occupied or problem.goal.poses:
         styles.append(palette.GOAL_CELLS)
+    styles += [palette.GOAL_SHAPE] if "goal" in roles else []
     return styles + [palette.BOUNDS]
 
 
