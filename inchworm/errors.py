@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+
 from enum import IntEnum
+from typing import NamedTuple
 
 QUOTE_LIMIT = 60  # characters of a quoted value shown in a message
 MESSAGE_LIMIT = 1000  # characters of a whole message
@@ -41,9 +42,8 @@ def one_line(message: str, limit: int = MESSAGE_LIMIT) -> str:
     return text if len(text) <= limit else text[:limit] + f"... ({len(text):,} characters)"
 
 
-@dataclass(frozen=True)
-class Position:
-    """1-based line and column inside a file."""
+class Position(NamedTuple):
+    """1-based line and column inside a file (a tuple: every YAML value has one, so it must be cheap)."""
 
     file: str
     line: int
