@@ -5,13 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from inchworm.cli.schedule import cmd_schedule
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
-from inchworm.errors import ExitCode, InchwormError, PlanRejected
+from inchworm import limits
+from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
+from inchworm.errors import ExitCode, InchwormError, PlanRejected, Terminated, one_line
 from inchworm.files import write_atomic
 from inchworm.planner import PLANNERS
 from inchworm.task import Task, load
@@ -126,10 +130,29 @@ def _add_common(parser: argparse.ArgumentParser, variant: bool = True, actions: 
                             help="built-in pack names or directories of YAML specs (default: paper)")
     if variant:
         parser.add_argument("--variant", choices=sorted(VARIANTS), default="caco")
+    _add_limit(parser)
+
+
+def _add_limit(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--limit", type=limit_setting, action="append", default=[], metavar="NAME=VALUE",
+                        help="raise or lower one of the input limits (docs/cli.md), e.g. grid_cells=8000000")
+
+
+class UsageError(InchwormError):
+    """A bad command line: ``inchworm COMMAND: error: message`` on one line."""
+
+    exit_code = ExitCode.BAD_INPUT
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
+
+
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="inchworm", description="Plan self-assembly of modular lattice robots.")
+    parser = _Parser(prog="inchworm", description="Plan self-assembly of modular lattice robots.")
     commands = parser.add_subparsers(dest="command", required=True)
 
     plan = commands.add_parser("plan", help="compile, plan with Fast Downward, check the plan in the simulator")
@@ -139,9 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
                            "auto: assembly, then fd in the remaining time")
     plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")
     plan.add_argument("--search", choices=("lama", "astar-hmax"), default="lama")
-    plan.add_argument("--time-limit", type=float, default=None, metavar="S")
-    plan.add_argument("--memory-limit", type=int, default=None, metavar="MB")
-    plan.add_argument("-o", "--output", default="inchworm-out", metavar="OUTDIR")
+    plan.add_argument("--time-limit", type=seconds, default=None, metavar="S")
+    plan.add_argument("--memory-limit", type=megabytes, default=None, metavar="MB")
+    plan.add_argument("-o", "--output", type=output_dir, default="inchworm-out", metavar="OUTDIR")
     plan.add_argument("--schedule", action="store_true",
                       help="also write OUTDIR/schedule.json: the plan in parallel time steps (docs/schedules.md)")
     plan.set_defaults(run=cmd_plan)
@@ -149,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     compile_ = commands.add_parser("compile", help="write PDDL or FDR for a variant")
     _add_common(compile_)
     compile_.add_argument("--format", choices=("pddl", "fdr"), default="pddl")
-    compile_.add_argument("-o", "--output", default="inchworm-out", metavar="OUTDIR")
+    compile_.add_argument("-o", "--output", type=output_dir, default="inchworm-out", metavar="OUTDIR")
     compile_.set_defaults(run=cmd_compile)
 
     validate = commands.add_parser("validate", help="replay a plan (or check a schedule) in the simulator")
@@ -176,10 +199,12 @@ def build_parser() -> argparse.ArgumentParser:
     actions_commands = actions.add_subparsers(dest="actions_command", required=True)
     listing = actions_commands.add_parser("list")
     listing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    _add_limit(listing)
     listing.set_defaults(run=cmd_actions)
     drawing = actions_commands.add_parser("draw", help="draw actions cell by cell (Markdown)")
     drawing.add_argument("names", nargs="*", metavar="ACTION")
     drawing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    _add_limit(drawing)
     drawing.set_defaults(run=cmd_draw)
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
@@ -193,24 +218,46 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _terminate(signum: int, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not interrupt the cleanup
+    raise Terminated()
+
+
+def _run(argv: list[str] | None) -> int:
     try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # --help
+        return int(done.code or 0)
+    with limits.using(**dict(getattr(args, "limit", []))):
         return int(args.run(args))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; SIGTERM raises Terminated so that every ``finally`` cleans up, then exits 143."""
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
+    try:
+        return _run(argv)
     except InchwormError as error:
-        print(str(error), file=sys.stderr)
+        print(one_line(str(error)), file=sys.stderr)
         return int(error.exit_code)
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return int(ExitCode.INTERNAL)
+        print("inchworm: interrupted", file=sys.stderr)
+        return int(ExitCode.INTERRUPTED)
+    except Terminated:
+        print("inchworm: terminated", file=sys.stderr)
+        return int(ExitCode.TERMINATED)
     except BrokenPipeError:  # the reader went away (`inchworm ... | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return int(ExitCode.OK)
     except Exception as error:  # one line, never a traceback; INCHWORM_DEBUG=1 shows it
         if os.environ.get("INCHWORM_DEBUG"):
             raise
-        print(f"internal error: {type(error).__name__}: {error}", file=sys.stderr)
+        print(one_line(f"internal error: {type(error).__name__}: {error}"), file=sys.stderr)
         return int(ExitCode.INTERNAL)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -36,9 +36,12 @@ def _resolve(reference: str) -> Path:
 
 
 def _files(path: Path) -> list[Path]:
-    if path.is_file():
+    if not path.is_dir():  # a file, a device such as /dev/null or a pipe: read as one YAML file
         return [path]
-    files = sorted(p for p in path.iterdir() if p.suffix in (".yaml", ".yml"))
+    try:
+        files = sorted(p for p in path.iterdir() if p.suffix in (".yaml", ".yml") and not p.is_dir())
+    except OSError as error:
+        raise InputError(Position(str(path), 1, 1), f"cannot read this action pack: {error.strerror}") from None
     if not files:
         raise InputError(Position(str(path), 1, 1), "this action pack holds no .yaml files")
     return files
@@ -58,7 +61,7 @@ def load_pack(reference: str) -> Pack:
             specs.extend(parse_spec(n) for n in sequence(items["actions"], "actions"))
         else:
             specs.append(parse_spec(root))
-    return Pack(path.stem if path.is_file() else path.name, path, tuple(specs))
+    return Pack(path.name if path.is_dir() else path.stem, path, tuple(specs))
 
 
 def load_actions(references: tuple[str, ...] | list[str] = DEFAULT_PACKS) -> tuple[ActionSpec, ...]:

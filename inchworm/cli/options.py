@@ -1,0 +1,57 @@
+"""The command line's value types: each refuses a bad value with one line, as argparse reports it."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from inchworm import limits
+from inchworm.errors import InputError, quote
+from inchworm.files import output_problem
+
+MAX_SECONDS = 1_000_000  # about 11.6 days; leave --time-limit out for no limit
+MIN_MEGABYTES = 64  # below this Fast Downward's Python driver cannot start
+MAX_MEGABYTES = 1 << 24  # 16 TB
+
+
+def seconds(text: str) -> float:
+    """A wall-clock time limit: a finite number of seconds from 1 to MAX_SECONDS."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, not {quote(text)}") from None
+    if not math.isfinite(value) or not 1 <= value <= MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"the time limit must be from 1 to {MAX_SECONDS:,} seconds, "
+                                         f"not {quote(text)} (leave it out for no limit)")
+    return value
+
+
+def megabytes(text: str) -> int:
+    """A memory limit: a whole number of MB from MIN_MEGABYTES to MAX_MEGABYTES."""
+    try:
+        value = int(text.strip()) if len(text) <= 20 else None
+    except ValueError:
+        value = None
+    if value is None:
+        raise argparse.ArgumentTypeError(f"expected a whole number of MB, not {quote(text)}")
+    if not MIN_MEGABYTES <= value <= MAX_MEGABYTES:
+        raise argparse.ArgumentTypeError(f"the memory limit must be from {MIN_MEGABYTES} to {MAX_MEGABYTES:,} MB, "
+                                         f"not {quote(text)}")
+    return value
+
+
+def limit_setting(text: str) -> tuple[str, int]:
+    """``NAME=VALUE`` for one of the documented limits (``--limit grid_cells=8000000``)."""
+    try:
+        ((name, value),) = limits.parse([text], "--limit").items()
+    except InputError as error:
+        raise argparse.ArgumentTypeError(error.message) from None
+    return name, value
+
+
+def output_dir(text: str) -> str:
+    """A directory that exists and is writable, or that can be made (nothing is created here)."""
+    problem = output_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(f"cannot write to {quote(text)}: {problem}")
+    return text
