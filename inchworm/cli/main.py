@@ -8,6 +8,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 from inchworm.cli.schedule import cmd_schedule
@@ -17,7 +18,7 @@ from inchworm import limits
 from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
 from inchworm.errors import ExitCode, InchwormError, PlanRejected, Terminated, one_line
 from inchworm.files import write_atomic
-from inchworm.planner import PLANNERS
+from inchworm.planner import PLANNERS, SEARCHES
 from inchworm.task import Task, load
 
 
@@ -28,12 +29,15 @@ def load_task(args: argparse.Namespace) -> Task:
 def cmd_plan(args: argparse.Namespace) -> int:
     from inchworm.planner import PlanOptions
 
+    started = time.monotonic()  # the wall-clock time limit bounds the whole command, loading included
     task = load_task(args)
     outdir = Path(args.output)
     (outdir / "plan.txt").unlink(missing_ok=True)  # never leave an old plan looking like this run's
     (outdir / "schedule.json").unlink(missing_ok=True)
     options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
-                          memory_limit=args.memory_limit, workdir=outdir)
+                          memory_limit=args.memory_limit, workdir=outdir, fd_alias=args.fd_alias,
+                          fd_search=args.fd_search, started=started,
+                          progress=sys.stderr.isatty() and not args.quiet)
     result = task.plan(options=options)
     plan_file = write_atomic(outdir / "plan.txt", result.text())
     print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
@@ -123,6 +127,12 @@ def cmd_view(args: argparse.Namespace) -> int:
     return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from inchworm.sweep.command import cmd_sweep as sweep
+
+    return sweep(args)
+
+
 def _add_common(parser: argparse.ArgumentParser, variant: bool = True, actions: bool = True) -> None:
     parser.add_argument("problem", metavar="PROBLEM.yaml")
     if actions:
@@ -149,8 +159,6 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
 
 
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="inchworm", description="Plan self-assembly of modular lattice robots.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -161,8 +169,16 @@ def build_parser() -> argparse.ArgumentParser:
                       help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
                            "auto: assembly, then fd in the remaining time")
     plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")
-    plan.add_argument("--search", choices=("lama", "astar-hmax"), default="lama")
-    plan.add_argument("--time-limit", type=seconds, default=None, metavar="S")
+    plan.add_argument("--search", choices=tuple(SEARCHES), default="lama",
+                      help="a Fast Downward configuration (see docs/cli.md); default lama")
+    given = plan.add_mutually_exclusive_group()
+    given.add_argument("--fd-alias", default=None, metavar="NAME",
+                       help="any Fast Downward alias, passed as it is (instead of --search)")
+    given.add_argument("--fd-search", default=None, metavar="STRING",
+                       help="any Fast Downward search string, passed as it is (instead of --search)")
+    plan.add_argument("--time-limit", type=seconds, default=None, metavar="S",
+                      help="wall-clock seconds for the whole command (exit 3 when reached)")
+    plan.add_argument("-q", "--quiet", action="store_true", help="no progress line on a terminal")
     plan.add_argument("--memory-limit", type=megabytes, default=None, metavar="MB")
     plan.add_argument("-o", "--output", type=output_dir, default="inchworm-out", metavar="OUTDIR")
     plan.add_argument("--schedule", action="store_true",
@@ -215,6 +231,17 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--png", default=None, metavar="FILE")
     view.add_argument("--no-serve", action="store_true", help="do not start the live server")
     view.set_defaults(run=cmd_view)
+
+    sweep = commands.add_parser("sweep", help="coverage sweeps on Dask (the paper's Figures 5 and 6)")
+    sweep.add_argument("sweep", metavar="SWEEP.yaml")
+    sweep.add_argument("-o", "--output", required=True, metavar="DIR",
+                       help="instances, results.csv, plans, figures; rerunning resumes")
+    sweep.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="a running Dask scheduler (default: a local cluster)")
+    sweep.add_argument("--workers", type=int, default=1, metavar="N",
+                       help="worker processes of the local cluster, one job each at a time (default: 1)")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(run=cmd_sweep)
     return parser
 
 

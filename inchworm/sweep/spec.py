@@ -1,0 +1,199 @@
+"""The sweep file: what to vary (grids, robots, variants, planners, searches, packs, goals) and the limits.
+
+Parsed with ``inchworm.dsl.source`` so that every refusal is one ``FILE:LINE:COL`` line.
+See ``docs/sweeps.md`` for the schema.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from inchworm.compiler.variants import VARIANTS
+from inchworm.dsl.packs import load_actions
+from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
+from inchworm.errors import InputError, Position
+from inchworm.model.geometry import ROBOT_LENGTH
+
+GOAL_KINDS = ("reach-floor", "reach-3d", "structure")
+VIAS = ("pddl", "fdr")
+MIN_GRID = ROBOT_LENGTH + 1  # the aperture's rail and one robot beside it
+
+
+@dataclass(frozen=True)
+class GoalGenerator:
+    """How an instance's goal is drawn: a reach target (floor or 3D) or ``cells`` floor cells to cover."""
+
+    kind: str
+    cells: int = 0  # for "structure"
+
+    @property
+    def name(self) -> str:
+        return f"structure{self.cells}" if self.kind == "structure" else self.kind
+
+
+@dataclass(frozen=True)
+class Limits:
+    time: float  # wall-clock seconds per task, everything included
+    memory: int  # MB per process (address space), as the paper's 12 GB per process
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    source: Path
+    seed: int
+    grids: tuple[int, ...]
+    robots: tuple[int | str, ...]  # a number, or "grid" for robots = GS
+    variants: tuple[str, ...]
+    planners: tuple[str, ...]
+    searches: tuple[str, ...]
+    vias: tuple[str, ...]
+    packs: tuple[tuple[str, ...], ...]
+    goals: tuple[GoalGenerator, ...]
+    instances: int
+    limits: Limits
+
+
+FIELDS_REQUIRED = ("grid", "instances", "limits")
+FIELDS_OPTIONAL = ("name", "seed", "robots", "variants", "planners", "searches", "via", "packs", "goal")
+
+
+def _items(node: Node | None, what: str, default: list) -> list[Node]:
+    """A list field that also takes a single value; ``default`` values when the field is absent."""
+    if node is None:
+        return [Node(value, Position("<default>", 1, 1)) for value in default]
+    items = node.value if isinstance(node.value, list) else [node]
+    if not items:
+        raise node.fail(f"{what} must list at least one value")
+    return items
+
+
+def _unique(nodes: list[Node], values: list, what: str) -> None:
+    seen = set()
+    for node, value in zip(nodes, values):
+        if value in seen:
+            raise node.fail(f"{what} '{value}' is listed twice")
+        seen.add(value)
+
+
+def _choices(node: Node | None, what: str, known: tuple[str, ...] | list[str], default: list[str]) -> tuple[str, ...]:
+    nodes = _items(node, what, default)
+    values = [text(n, what) for n in nodes]
+    for n, value in zip(nodes, values):
+        if value not in known:
+            raise n.fail(f"unknown {what} '{value}' (known: {', '.join(sorted(known))})")
+    _unique(nodes, values, what)
+    return tuple(values)
+
+
+def _grids(node: Node) -> tuple[int, ...]:
+    nodes = _items(node, "grid size", [])
+    values = [integer(n, "a grid size", minimum=MIN_GRID) for n in nodes]
+    _unique(nodes, values, "grid size")
+    return tuple(values)
+
+
+def _robots(node: Node | None) -> tuple[int | str, ...]:
+    nodes = _items(node, "robots", ["grid"])
+    values: list[int | str] = []
+    for n in nodes:
+        if n.value == "grid":
+            values.append("grid")
+        elif isinstance(n.value, int) and not isinstance(n.value, bool):
+            values.append(integer(n, "robots", minimum=1))
+        else:
+            raise n.fail(f"robots must be a whole number or 'grid' (robots = GS), not {n.value!r}")
+    _unique(nodes, values, "robots")
+    return tuple(values)
+
+
+def _resolve_pack(reference: str, base: Path) -> str:
+    """A pack directory relative to the sweep file, when it exists there; otherwise the name as given."""
+    candidate = base / reference
+    return str(candidate) if not Path(reference).is_absolute() and candidate.exists() else reference
+
+
+def _packs(node: Node | None, base: Path) -> tuple[tuple[str, ...], ...]:
+    """A list of pack sets; an entry is one pack name (or directory) or a list of them used together."""
+    nodes = _items(node, "packs", ["paper"])
+    result = []
+    for n in nodes:
+        members = sequence(n, "a pack set") if isinstance(n.value, list) else [n]
+        if not members:
+            raise n.fail("a pack set must name at least one pack")
+        names = []
+        for member in members:
+            name = _resolve_pack(text(member, "a pack"), base)
+            try:
+                load_actions((name,))
+            except InputError as error:
+                if str(error.where).startswith(name + ":"):  # the pack itself is missing: say where it was named
+                    raise member.fail(error.message) from None
+                raise
+            names.append(name)
+        try:
+            load_actions(tuple(names))  # two actions of one name across the set
+        except InputError as error:
+            raise n.fail(f"these packs cannot be used together: {error}") from None
+        result.append(tuple(names))
+    _unique(nodes, result, "pack set")
+    return tuple(result)
+
+
+def _goals(node: Node | None) -> tuple[GoalGenerator, ...]:
+    nodes = _items(node, "goal", ["reach-floor"])
+    goals = []
+    for n in nodes:
+        if isinstance(n.value, dict):
+            items = mapping(n, required=("kind",), optional=("cells",), what="a goal generator")
+            kind = text(items["kind"], "the goal kind")
+            where = items["kind"]
+        else:
+            items, kind, where = {}, text(n, "a goal generator"), n
+        if kind not in GOAL_KINDS:
+            raise where.fail(f"unknown goal generator '{kind}' (known: {', '.join(GOAL_KINDS)})")
+        if kind == "structure":
+            cells = integer(items["cells"], "cells", minimum=1) if "cells" in items else 2
+        elif "cells" in items:
+            raise InputError(n.at("cells"), f"'cells' belongs to the structure generator, not '{kind}'")
+        else:
+            cells = 0
+        goals.append(GoalGenerator(kind, cells))
+    _unique(nodes, [g.name for g in goals], "goal generator")
+    return tuple(goals)
+
+
+def _limits(node: Node) -> Limits:
+    items = mapping(node, required=("time", "memory"), what="limits")
+    seconds = items["time"].value
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or seconds <= 0:
+        raise items["time"].fail(f"the time limit must be a positive number of seconds, not {seconds!r}")
+    return Limits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=64))
+
+
+def parse_sweep(root: Node, source: Path) -> Sweep:
+    from inchworm.planner import PLANNERS, SEARCHES
+
+    items = mapping(root, required=FIELDS_REQUIRED, optional=FIELDS_OPTIONAL, what="a sweep file")
+    seed = integer(items["seed"], "the seed") if "seed" in items else 1
+    return Sweep(
+        name=text(items["name"], "the name") if "name" in items else source.stem,
+        source=source,
+        seed=seed,
+        grids=_grids(items["grid"]),
+        robots=_robots(items.get("robots")),
+        variants=_choices(items.get("variants"), "variant", tuple(VARIANTS), ["caco"]),
+        planners=_choices(items.get("planners"), "planner", tuple(PLANNERS), ["fd"]),
+        searches=_choices(items.get("searches"), "search", tuple(SEARCHES), ["lama"]),
+        vias=_choices(items.get("via"), "via", VIAS, ["pddl"]),
+        packs=_packs(items.get("packs"), source.parent),
+        goals=_goals(items.get("goal")),
+        instances=integer(items["instances"], "instances", minimum=1),
+        limits=_limits(items["limits"]),
+    )
+
+
+def load_sweep(path: Path | str) -> Sweep:
+    path = Path(path)
+    return parse_sweep(load_yaml(path), path)
