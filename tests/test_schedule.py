@@ -11,11 +11,12 @@ from itertools import permutations
 import pytest
 from conftest import EXAMPLES, assert_refused, run_cli
 from differential import random_walk
-from test_viewer import REACH10_PLAN
+from test_viewer import REACH10_PLAN, SIZE, colour_pixels
 
 import inchworm
 from inchworm.compiler.variants import VARIANTS
 from inchworm.errors import ExitCode
+from inchworm.viewer.browser import Browser
 from inchworm.simulator import apply, initial_state, replay
 from inchworm.simulator.schedule import (
     OUTSIDE, build_schedule, conflict, dumps, footprint, from_json, read_schedule, schedule_plan, to_csv, validate_schedule,
@@ -227,3 +228,33 @@ def test_plan_writes_the_schedule_after_the_simulator_accepts_the_plan(tmp_path)
     plan = (tmp_path / "plan.txt").read_text().splitlines()
     assert sorted((a["step"], a["action"]) for t in data["time_steps"] for a in t["actions"]) == \
         list(enumerate(plan, 1))
+
+
+def test_viewer_animates_by_time_step_with_the_makespan_in_the_label(reach10_schedule, tmp_path):
+    """The page of a schedule has one frame per time step; each shows the plan's state after that time step."""
+    out, _ = reach10_schedule
+    plan = tmp_path / "plan.txt"
+    plan.write_text(REACH10_PLAN)
+    pages = {}
+    for name, source in (("schedule", out), ("plan", plan)):
+        pages[name] = tmp_path / f"{name}.html"
+        done = run_cli("view", REACH10, "--plan", source, "--html", pages[name], "--no-serve", timeout=120)
+        assert done.returncode == 0, done.stderr
+    data = json.loads(out.read_text())
+    makespan = data["makespan"]
+    joint = next(t["time"] for t in data["time_steps"] if len(t["actions"]) == 2)
+    last_step = data["time_steps"][joint - 1]["actions"][-1]["step"]  # the plan state after that time step
+    with Browser(*SIZE) as browser:
+        browser.open(pages["schedule"].as_uri())
+        assert browser.evaluate("inchworm.ready.then(() => inchworm.steps)") == makespan
+        assert browser.evaluate(f"inchworm.seek({joint})") == joint
+        title = browser.evaluate("document.title")
+        scheduled = colour_pixels(browser.screenshot())
+        browser.open(pages["plan"].as_uri())
+        browser.evaluate(f"inchworm.ready.then(() => inchworm.seek({last_step}))")
+        planned = colour_pixels(browser.screenshot())
+    assert f"time step {joint}/{makespan}" in title and f"makespan {makespan}" in title
+    assert "2 actions: r2 place_line_py, r3 insert_px" in title
+    for colour in ("structure", "transit"):  # the same robots on the same cells (the labels differ)
+        assert scheduled[colour] == pytest.approx(planned[colour], rel=0.02, abs=50)
+    assert scheduled["transit"] > 2000 and scheduled["structure"] > 4000

@@ -463,3 +463,12 @@ def validate_schedule(problem, file: ScheduleFile, variant: str = "") -> tuple[S
             checked = replace(checked, failed_time=entry.time, failed_step=position,
                               reason=f"time step {entry.time}, step {entry.step} {entry.action}: {why}")
     return schedule, checked
+
+
+def time_step_states(schedule: Schedule, checked: ScheduleCheck) -> list[State]:
+    """The state before the first time step and after each one (from an accepted check)."""
+    states, index = [checked.states[0]], 0
+    for actions in schedule.time_steps:
+        index += len(actions)
+        states.append(checked.states[index])
+    return states

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 from inchworm.errors import ExitCode, InputError, PlanRejected, Position
 from inchworm.files import write_atomic
 from inchworm.simulator import State, initial_state, replay
+from inchworm.simulator.schedule import is_schedule_file, read_schedule, time_step_states, validate_schedule
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
@@ -54,16 +55,31 @@ def screenshot(page: str, state: int | str = "end", size: tuple[int, int] = PNG_
             return browser.screenshot()
 
 
-def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[list[State], list[str]]:
-    """The states the plan goes through and its step labels; raises PlanRejected."""
+def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[list[State], list[str], str]:
+    """The states the plan (or schedule) goes through, a label per step, and what a step is; raises PlanRejected."""
     if plan is None:
-        return [initial_state(task.problem)], []
+        return [initial_state(task.problem)], [], "step"
+    if isinstance(plan, (str, Path)) and is_schedule_file(plan):
+        return _schedule_states(task, plan)
     steps = task.steps(plan)
     labels = [s.label for s in steps]
     result = replay(task.problem, steps)
     if not result.ok:
         raise PlanRejected(result, labels, name)
-    return list(result.states), labels
+    return list(result.states), labels, "step"
+
+
+def _schedule_states(task: Task, path: str | Path) -> tuple[list[State], list[str], str]:
+    """One state per time step of a schedule file, checked as ``validate`` checks it."""
+    schedule, checked = validate_schedule(task.problem, read_schedule(path, task.reader()), task.variant.name)
+    if not checked.ok:
+        raise PlanRejected(checked.as_replay(), [], str(path))
+    labels = []
+    for actions in schedule.time_steps:
+        moves = [f"{e.robot} {e.name}" for e in actions]
+        shown = ", ".join(moves[:4]) + (f" +{len(moves) - 4} more" if len(moves) > 4 else "")
+        labels.append(f"(makespan {schedule.makespan})  {len(moves)} action{'s' * (len(moves) > 1)}: {shown}")
+    return time_step_states(schedule, checked), labels, "time step"
 
 
 def _export(problem: Problem, state: State, path: Path, source: str) -> None:
@@ -103,13 +119,13 @@ def _serve(server: Server, scene: Scene) -> ExitCode:
 
 
 def _present(task: Task, states: list[State], labels: list[str], html: str | Path | None,
-             png: str | Path | None) -> tuple[Server, Scene]:
+             png: str | Path | None, unit: str = "step") -> tuple[Server, Scene]:
     """Start meshcat's server, draw the scene, and write the page or its screenshot when asked."""
     from inchworm.viewer.page import standalone
     from inchworm.viewer.scene import build_scene, draw
     from inchworm.viewer.server import start as start_server
 
-    scene = build_scene(task.problem, states, labels)
+    scene = build_scene(task.problem, states, labels, unit)
     server = start_server()
     try:
         draw(server.vis, scene)
@@ -133,22 +149,22 @@ def show(task: Task, plan: PlanLike | None = None, html: str | Path | None = Non
     """
     if png is not None:
         chromium()
-    states, labels = _states(task, plan)
-    return _present(task, states, labels, html, png)[0]
+    states, labels, unit = _states(task, plan)
+    return _present(task, states, labels, html, png, unit)[0]
 
 
 def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str | None = None,
          png: str | None = None, no_serve: bool = False) -> int:
     """The ``view`` command: files first, then the live server until Ctrl-C (unless ``no_serve``)."""
     mesh_path = _mesh_target(mesh)
-    states, labels = _states(task, Path(plan) if plan else None, str(plan))
+    states, labels, unit = _states(task, Path(plan) if plan else None, str(plan))
     if png is not None:
         chromium()
     if mesh_path is not None:
         _export(task.problem, states[-1], mesh_path, plan or task.problem.path)
     if no_serve and html is None and png is None:
         return ExitCode.OK
-    server, scene = _present(task, states, labels, html, png)
+    server, scene = _present(task, states, labels, html, png, unit)
     try:
         return ExitCode.OK if no_serve else _serve(server, scene)
     finally:

@@ -181,8 +181,12 @@ def _legend_styles(problem: Problem) -> list[Style]:
     return styles + [palette.BOUNDS]
 
 
-def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequence[str]) -> tuple[list[HudPart], list[str]]:
-    """The legend and one label per state, stacked from the bottom of the view; and the page titles."""
+def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequence[str],
+              unit: str = "step") -> tuple[list[HudPart], list[str]]:
+    """The legend and one label per state, stacked from the bottom of the view; and the page titles.
+
+    ``unit`` names what leads from one state to the next: a plan's "step" or a schedule's "time step".
+    """
     steps = len(states) - 1
     legend = legend_panel(_legend_styles(problem))
     half = HUD_REFERENCE_HEIGHT / 2
@@ -192,7 +196,7 @@ def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequ
     label_bottom = legend_y + legend.height * legend_scale / 2 + HUD_MARGIN / 2
     titles = []
     for index, state in enumerate(states):
-        head = f"{name}: initial state" if index == 0 else f"{name}: step {index}/{steps}  {labels[index - 1]}"
+        head = f"{name}: initial state" if index == 0 else f"{name}: {unit} {index}/{steps}  {labels[index - 1]}"
         panel = text_panel([head, _state_line(problem, state)])
         scale = min(1.0, HUD_MAX_WIDTH / panel.width)
         y = label_bottom + panel.height * scale / 2
@@ -227,10 +231,10 @@ def frame_camera(cells: np.ndarray, hud_fraction: float) -> tuple[np.ndarray, np
     return target, back * distance
 
 
-def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str]) -> Scene:
-    """Everything to draw for ``states`` (the initial state first) reached by the steps ``labels``."""
+def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step") -> Scene:
+    """Everything to draw for ``states`` (the initial state first) reached by the steps (or time steps) ``labels``."""
     name = Path(problem.path).name
-    hud, titles = hud_parts(name, problem, states, labels)
+    hud, titles = hud_parts(name, problem, states, labels, unit)
     top = max(p.y_px + p.panel.height * p.scale / 2 for p in hud) + HUD_REFERENCE_HEIGHT / 2
     target, camera = frame_camera(np.array(_framed_cells(problem, states), dtype=float), top / HUD_REFERENCE_HEIGHT)
     parts = world_parts(problem) + robot_parts(states)
