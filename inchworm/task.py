@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -108,6 +108,8 @@ class Task:
             options = PlanOptions(planner=planner, search=search, via=via, time_limit=time_limit,
                                   memory_limit=memory_limit, **more)
         start = time.monotonic()
+        if options.started is None:
+            options = replace(options, started=start)
         found = find_plan(self, options)
         checked = replay(self.problem, list(found.steps))
         if not checked.ok:

@@ -31,12 +31,16 @@ class PlanOptions:
     memory_limit: int | None = None  # MB
     workdir: Path | None = None  # where the planner's input files go (a temporary directory when None)
     progress: bool = False  # report long work on stderr
+    fd_alias: str | None = None  # a Fast Downward alias, passed as it is (instead of search)
+    fd_search: str | None = None  # a Fast Downward search string, passed as it is (instead of search)
+    started: float | None = None  # time.monotonic() when the command began: the time limit counts from it
 
-    def remaining(self, start: float) -> float | None:
-        """The wall-clock seconds left of ``time_limit`` since ``start`` (time.monotonic())."""
+    def remaining(self, start: float | None = None) -> float | None:
+        """The wall-clock seconds left of ``time_limit`` since ``start`` (time.monotonic(); default ``started``)."""
         if self.time_limit is None:
             return None
-        return self.time_limit - (time.monotonic() - start)
+        start = self.started if start is None else start
+        return self.time_limit if start is None else self.time_limit - (time.monotonic() - start)
 
 
 @dataclass(frozen=True)

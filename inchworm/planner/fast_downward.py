@@ -1,35 +1,78 @@
 """Fast Downward as a subprocess: translate+search from PDDL, or search only from FDR.
 
 Runs inside a private temporary directory, so no ``output.sas`` or ``sas_plan`` is left in
-the user's working directory.
+the user's working directory. The time limit is wall-clock: the planner runs in its own
+process group, which is stopped (SIGTERM, then SIGKILL) when the limit strikes and on any
+exception, Ctrl-C and SIGTERM included.
 """
 
 from __future__ import annotations
 
+import math
+import os
+import re
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import util
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
+from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError, PlannerError, Position, quote
+from inchworm.progress import Progress
 
 if TYPE_CHECKING:
     from inchworm.planner import Found, PlanOptions
     from inchworm.task import Task
 
-SEARCHES: dict[str, tuple[list[str], list[str]]] = {  # (driver options, search options)
-    "lama": (["--alias", "lama-first"], []),
-    "astar-hmax": ([], ["--search", "astar(hmax())"]),
+
+@dataclass(frozen=True)
+class Configuration:
+    """What Fast Downward runs: a driver alias, or a search string (``--search``)."""
+
+    label: str  # how messages name it: the --search name, or the alias or search string given
+    alias: str | None = None
+    search: str | None = None
+
+    def arguments(self, inputs: list[Path]) -> list[str]:
+        before = ["--alias", self.alias] if self.alias else []
+        after = ["--search", self.search] if self.search else []
+        return before + [str(p.resolve()) for p in inputs] + after
+
+
+SEARCHES: dict[str, Configuration] = {
+    "lama": Configuration("lama", alias="lama-first"),
+    "lama-anytime": Configuration("lama-anytime", alias="lama"),  # lama-first, then weighted A* until the limit
+    "astar-hmax": Configuration("astar-hmax", search="astar(hmax())"),
+    "astar-lmcut": Configuration("astar-lmcut", search="astar(lmcut())"),
+    "astar-blind": Configuration("astar-blind", search="astar(blind())"),
 }
 
 _SOLVED = {0, 1, 2, 3}
 _UNSOLVABLE = {10, 11, 12, 13}
 _LIMIT = {20, 21, 22, 23, 24}
 _CPU_LIMIT_SIGNAL = {256 - 24, -24}  # a component killed by SIGXCPU when the time limit strikes
+_INPUT_ERRORS = {2, 31, 33, 36}  # the driver's usage errors, the translator's and search's input errors
+_UNSUPPORTED = {34, 37}
+GRACE = 2.0  # seconds between SIGTERM and SIGKILL
+
+
+def configuration(search: str = "lama", fd_alias: str | None = None, fd_search: str | None = None) -> Configuration:
+    """The configuration the options name; ``fd_alias`` and ``fd_search`` are passed as they are."""
+    if fd_alias and fd_search:
+        raise InputError(Position("<fd-search>", 1, 1), "give --fd-alias or --fd-search, not both")
+    if fd_alias:
+        return Configuration(f"--fd-alias {fd_alias}", alias=fd_alias)
+    if fd_search:
+        return Configuration(f"--fd-search {quote(fd_search)}", search=fd_search)
+    if search not in SEARCHES:
+        known = ", ".join(SEARCHES)
+        raise InputError(Position("<search>", 1, 1), f"unknown search {quote(search)} (known: {known})")
+    return SEARCHES[search]
 
 
 def driver_path() -> Path:
@@ -46,57 +89,244 @@ def driver_path() -> Path:
 @dataclass(frozen=True)
 class PlannerResult:
     plan: list[str] | None  # ground actions '(name arg ...)', or None when no plan was found
-    exit_code: int  # the driver's own exit code
+    exit_code: int  # the driver's own exit code (-15 or -9 when the wall-clock limit stopped it)
     seconds: float
     log: str
+    plans: int = 0  # how many plans the search wrote (anytime searches write several)
+    stopped: bool = False  # the wall-clock limit struck and the planner was stopped
 
 
-def run_planner(inputs: list[Path], search: str, time_limit: float | None = None,
-                memory_limit_mb: int | None = None) -> PlannerResult:
-    """Plan for ``[domain, problem]`` (PDDL) or ``[output.sas]`` (FDR)."""
-    if search not in SEARCHES:
-        raise PlannerError(f"unknown search '{search}'", ExitCode.BAD_INPUT)
+@dataclass(frozen=True)
+class SearchStatus:
+    """What Fast Downward's log tells so far, for the progress line."""
+
+    stage: str = "starting Fast Downward"
+    expanded: int = 0
+    best: tuple[tuple[str, int], ...] = ()  # best heuristic value per heuristic
+    f_bound: int | None = None
+    plans: int = 0
+
+    def detail(self) -> str:
+        parts = [f"{self.expanded:,} expanded"] if self.expanded else []
+        if self.f_bound is not None:
+            parts.append(f"f = {self.f_bound}")
+        parts += [f"best {name} {value}" for name, value in self.best]
+        if self.plans:
+            parts.append(f"{self.plans} plan{'s' if self.plans > 1 else ''} found")
+        return ", ".join(parts)
+
+
+_EXPANDED = re.compile(r"(\d+) expanded")
+_BEST = re.compile(r"New best heuristic value for ([\w()]+): (\d+)")
+_F_LAYER = re.compile(r"f = (\d+)")
+
+
+def read_status(status: SearchStatus, line: str) -> SearchStatus:
+    """``status`` after one more line of Fast Downward's log."""
+    if "Running translator" in line:
+        return replace(status, stage="Fast Downward: translating")
+    if "Running search" in line:
+        return replace(status, stage="Fast Downward: searching")
+    if line.startswith("Solution found"):
+        return replace(status, plans=status.plans + 1)
+    best = _BEST.search(line)
+    if best:
+        name, value = best.group(1).removesuffix("_heuristic"), int(best.group(2))
+        return replace(status, best=tuple((n, v) for n, v in status.best if n != name) + ((name, value),))
+    expanded = _EXPANDED.search(line)
+    if expanded:
+        f_layer = _F_LAYER.search(line)
+        return replace(status, expanded=int(expanded.group(1)),
+                       f_bound=int(f_layer.group(1)) if f_layer else status.f_bound)
+    return status
+
+
+def _signal_group(group: int, number: int) -> bool:
+    try:
+        os.killpg(group, number)
+    except (ProcessLookupError, PermissionError):
+        return False
+    return True
+
+
+def group_running(group: int) -> bool:
+    """Whether a process of ``group`` still runs (zombies waiting for their reaper do not count)."""
+    proc = Path("/proc")
+    if not proc.is_dir():
+        return _signal_group(group, 0)
+    for stat in proc.glob("[0-9]*/stat"):
+        try:
+            state, _parent, pgrp = stat.read_text().rsplit(")", 1)[1].split()[:3]
+        except (OSError, IndexError, ValueError):
+            continue
+        if int(pgrp) == group and state != "Z":
+            return True
+    return False
+
+
+def stop_group(process: subprocess.Popen, grace: float = GRACE) -> None:
+    """Stop the planner's whole process group: SIGTERM, then SIGKILL after ``grace`` seconds."""
+    if not _signal_group(process.pid, signal.SIGTERM):
+        process.wait()
+        return
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline:
+        process.poll()
+        if not group_running(process.pid):
+            break
+        time.sleep(0.02)
+    _signal_group(process.pid, signal.SIGKILL)
+    process.wait()
+
+
+def _plan_files(work: Path) -> list[Path]:
+    single = work / "sas_plan"
+    numbered = sorted(work.glob("sas_plan.*"), key=lambda p: int(p.suffix[1:]) if p.suffix[1:].isdigit() else -1)
+    return ([single] if single.exists() else []) + [p for p in numbered if p.suffix[1:].isdigit()]
+
+
+def _read_plan(path: Path) -> list[str] | None:
+    """A plan file's actions, or None when it was cut short (a planner stopped while writing)."""
+    text = path.read_text()
+    if "; cost = " not in text:
+        return None
+    lines = [ln.strip() for ln in text.splitlines()]
+    return [ln for ln in lines if ln and not ln.startswith(";")]
+
+
+def best_plan(work: Path) -> tuple[list[str] | None, int]:
+    """The shortest complete plan in ``work`` (the last, for anytime searches) and how many there are."""
+    plans = [p for p in (_read_plan(f) for f in _plan_files(work)) if p is not None]
+    if not plans:
+        return None, 0
+    return min(reversed(plans), key=len), len(plans)
+
+
+_ENDINGS = ("Usage error occurred", "Terminating.", "Tried to use unsupported feature", "Peak memory")
+
+
+def _reason(log: str) -> str:
+    """Fast Downward's own one-line reason for refusing a configuration or an input."""
+    lines = [ln.strip() for ln in log.splitlines() if ln.strip() and not ln.startswith(("INFO", "["))]
+    for line in lines:
+        if " error: " in line:
+            return line.split(" error: ", 1)[1]
+    for before, line in zip(lines, lines[1:]):
+        if line.startswith(_ENDINGS) and not before.startswith(_ENDINGS):
+            return before.rstrip(".!")
+    return lines[-1] if lines else "no reason given"
+
+
+def _refused(config: Configuration, code: int, log: str) -> InputError:
+    where = Position("<fd-alias>" if config.label.startswith("--fd-alias") else
+                     "<fd-search>" if config.label.startswith("--fd-search") else "<search>", 1, 1)
+    if code in _UNSUPPORTED and "does not support axioms" in log:
+        return InputError(where, f"{config.label} cannot handle this task: Fast Downward compiles its "
+                                 "disjunctive goal (reach, or a pose either end of a robot may hold) to an "
+                                 "axiom, which this configuration does not support; use astar-hmax or "
+                                 "astar-blind for optimal plans")
+    if code in _UNSUPPORTED:
+        return InputError(where, f"{config.label} cannot handle this task: {_reason(log)}")
+    return InputError(where, f"Fast Downward refused {config.label}: {_reason(log)}")
+
+
+def _pump(stream, lines: list[str], progress: Progress) -> None:
+    status = SearchStatus()
+    for line in stream:
+        lines.append(line)
+        if progress.enabled:
+            new = read_status(status, line)
+            if new != status:
+                status = new
+                progress.show(status.stage, status.detail())
+
+
+def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | None = None,
+                memory_limit_mb: int | None = None, config: Configuration | None = None,
+                progress: Progress | None = None) -> PlannerResult:
+    """Plan for ``[domain, problem]`` (PDDL) or ``[output.sas]`` (FDR) within ``time_limit`` wall-clock seconds.
+
+    An anytime search stopped by the limit returns the best plan it had written.
+    """
+    config = config or configuration(search)
+    progress = progress or Progress(False)
+    if time_limit is not None and time_limit <= 0:
+        raise LimitError("the time limit was reached before Fast Downward started")
     command = [sys.executable, str(driver_path())]
-    if time_limit is not None:
-        command += ["--overall-time-limit", f"{max(1, int(time_limit))}s"]
+    if time_limit is not None:  # Fast Downward's own CPU limit: portfolios need one to share out
+        command += ["--overall-time-limit", f"{max(1, math.ceil(time_limit))}s"]
     if memory_limit_mb is not None:
         command += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
-    with tempfile.TemporaryDirectory(prefix="inchworm-fd-") as work:
-        driver_options, search_options = SEARCHES[search]
-        command += driver_options + [str(p.resolve()) for p in inputs] + search_options
-        start = time.perf_counter()
-        completed = subprocess.run(command, cwd=work, capture_output=True, text=True)
-        seconds = time.perf_counter() - start
-        log = completed.stdout + completed.stderr
-        code = completed.returncode
-        plan_file = Path(work) / "sas_plan"
-        if code in _SOLVED and plan_file.exists():
-            lines = [ln.strip() for ln in plan_file.read_text().splitlines()]
-            return PlannerResult([ln for ln in lines if ln and not ln.startswith(";")], code, seconds, log)
+    command += config.arguments(inputs)
+    with tempfile.TemporaryDirectory(prefix="inchworm-fd-") as scratch:
+        work = Path(scratch)
+        lines: list[str] = []
+        start = time.monotonic()
+        process = subprocess.Popen(command, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                   stdin=subprocess.DEVNULL, text=True, errors="replace", start_new_session=True)
+        reader = threading.Thread(target=_pump, args=(process.stdout, lines, progress), daemon=True)
+        reader.start()
+        stopped = False
+        try:
+            process.wait(timeout=time_limit)
+        except subprocess.TimeoutExpired:
+            stopped = True
+            stop_group(process)
+        except BaseException:
+            stop_group(process)
+            raise
+        finally:
+            reader.join(timeout=GRACE)
+            process.stdout.close()
+        seconds = time.monotonic() - start
+        log = "".join(lines)
+        code = process.returncode
+        plan, count = best_plan(work)
+    if plan is not None:
+        return PlannerResult(plan, code, seconds, log, count, stopped)
+    if stopped:
+        raise LimitError(f"time limit reached (wall clock): Fast Downward ({config.label}) was stopped "
+                         f"after {seconds:.1f} s without a plan")
     if code in _UNSOLVABLE:
         return PlannerResult(None, code, seconds, log)
     if code in _CPU_LIMIT_SIGNAL:
         code = 23
     if code in _LIMIT:
         raise LimitError(f"Fast Downward reached its {'time' if code in (21, 23) else 'memory'} limit "
-                           f"after {seconds:.1f} s")
+                         f"after {seconds:.1f} s")
+    if code in _INPUT_ERRORS | _UNSUPPORTED:
+        raise _refused(config, code, log)
     tail = "\n".join(log.strip().splitlines()[-5:])
     raise PlannerError(f"Fast Downward failed with exit code {code}: {tail}", ExitCode.INTERNAL)
-
 
 
 def plan_task(task: Task, options: PlanOptions) -> Found:
     """Fast Downward on the full task: PDDL through its translator, or our direct FDR."""
     from inchworm.planner import Found
 
-    with tempfile.TemporaryDirectory(prefix="inchworm-plan-") as scratch:
-        workdir = options.workdir or Path(scratch)
-        domain, problem = task.write_pddl(workdir)
-        inputs = [task.write_fdr(workdir / "output.sas")] if options.via == "fdr" else [domain, problem]
-        result = run_planner(inputs, options.search, options.time_limit, options.memory_limit)
-        if result.plan is None:
-            raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)")
-        raw = Path(scratch) / "sas_plan"
-        raw.write_text("\n".join(result.plan) + "\n")
-        steps = task.reader().read(raw)
-    return Found(tuple(steps), "fd", f"{options.search} via {options.via} in {result.seconds:.2f} s")
+    config = configuration(options.search, options.fd_alias, options.fd_search)
+    progress = Progress(options.progress)
+    try:
+        with tempfile.TemporaryDirectory(prefix="inchworm-plan-") as scratch:
+            workdir = options.workdir or Path(scratch)
+            progress.show("writing PDDL")
+            domain, problem = task.write_pddl(workdir)
+            inputs = [domain, problem]
+            if options.via == "fdr":
+                progress.show("writing FDR")
+                inputs = [task.write_fdr(workdir / "output.sas")]
+            result = run_planner(inputs, time_limit=options.remaining(), memory_limit_mb=options.memory_limit,
+                                 config=config, progress=progress)
+            if result.plan is None:
+                raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)")
+            raw = Path(scratch) / "sas_plan"
+            raw.write_text("\n".join(result.plan) + "\n")
+            steps = task.reader().read(raw)
+    finally:
+        progress.done()
+    how = f"{config.label} via {options.via} in {result.seconds:.2f} s"
+    if result.plans > 1:
+        how += f", best of {result.plans} plans"
+    if result.stopped:
+        how += ", stopped at the time limit"
+    return Found(tuple(steps), "fd", how)
