@@ -8,12 +8,12 @@ from pathlib import Path
 
 from inchworm.dsl.expressions import AXES
 from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
-from inchworm.errors import InputError
+from inchworm import limits
+from inchworm.errors import InputError, quote
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours
 from inchworm.model.terrain import HEIGHTMAP_KEYS, MESH_KEYS, Terrain, goal_shape, heightmap_obstacle, join, mesh_obstacle
 
 PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "goal")
-MAX_ROBOTS = 10_000
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,16 @@ class Problem:
     def inside(self, cell: Cell) -> bool:
         return all(0 <= cell[i] < self.size[i] for i in range(3))
 
+    def forbidden(self, cell: Cell) -> str:
+        """Why no robot may ever stand on ``cell`` whatever the robots do, or '' when one may."""
+        if not self.inside(cell):
+            return "outside the grid"
+        if cell in self.obstacles:
+            return "an obstacle"
+        if cell in self.anchors:
+            return "an aperture's rail"
+        return ""
+
     @cached_property
     def anchors(self) -> frozenset[Cell]:
         """The rails' powered connectors: static, always supported, never free."""
@@ -75,7 +85,7 @@ def _cell(node: Node, what: str) -> Cell:
 def _axis(node: Node) -> int:
     name = text(node, "axis")
     if name not in AXES:
-        raise node.fail(f"axis must be x, y or z, not '{name}'")
+        raise node.fail(f"axis must be x, y or z, not {quote(name)}")
     return AXES.index(name)
 
 
@@ -95,6 +105,8 @@ def _size(node: Node) -> tuple[int, int, int]:
         size = (n, n, n)
     if max(size) < ROBOT_LENGTH:
         raise node.fail(f"grid must be at least {ROBOT_LENGTH} long along some axis to hold a robot")
+    limits.active().check("grid_cells", size[0] * size[1] * size[2], node.pos,
+                          f"the number of cells of the grid {size[0]}x{size[1]}x{size[2]}")
     return size
 
 
@@ -126,6 +138,9 @@ def _obstacles(node: Node, size: tuple[int, int, int]) -> tuple[frozenset[Cell],
             high = _inside(_cell(corners["max"], "max"), corners["max"], size, "box corner")
             if any(low[i] > high[i] for i in range(3)):
                 raise corners["max"].fail("box max must not be below min on any axis")
+            volume = (high[0] - low[0] + 1) * (high[1] - low[1] + 1) * (high[2] - low[2] + 1)
+            limits.active().check("obstacle_cells", len(cells) + volume, items["box"].pos,
+                                  "the number of obstacle cells with this box")
             cells.update(box(low, high))
     return frozenset(cells), join(terrains)
 
@@ -156,8 +171,7 @@ def parse_problem(root: Node) -> Problem:
     file = root.pos.file
     size = _size(items["grid"])
     robots = integer(items["robots"], "robots", minimum=0)
-    if robots > MAX_ROBOTS:
-        raise items["robots"].fail(f"robots must be at most {MAX_ROBOTS}")
+    limits.active().check("robots", robots, items["robots"].pos, "the number of robots")
     obstacles, terrain = _obstacles(items["obstacles"], size) if "obstacles" in items else (frozenset(), Terrain())
     apertures = tuple(Aperture(_pose(n, "an aperture")) for n in sequence(items["apertures"], "apertures"))
     structure_nodes = sequence(items["structure"], "structure") if "structure" in items else []
@@ -165,6 +179,8 @@ def parse_problem(root: Node) -> Problem:
     goal, shape = _goal(items["goal"], size)
     problem = Problem(file, size, robots, apertures, obstacles, structure, goal, join([terrain, shape]))
     _check_layout(problem, items, structure_nodes)
+    _check_powered(problem, structure_nodes)
+    _check_goal(problem, items["goal"])
     return problem
 
 
@@ -178,6 +194,8 @@ def _check_layout(problem: Problem, items: dict[str, Node], structure_nodes: lis
                 raise node.fail(f"the aperture pose reaches {list(cell)}, outside the grid {list(problem.size)}")
             if cell in problem.obstacles:
                 raise node.fail(f"the aperture pose meets an obstacle at {list(cell)}")
+            if cell in problem.anchors:
+                raise node.fail(f"the aperture pose lies on an aperture's rail at {list(cell)}")
         for cell in aperture.rail():
             if not problem.inside(cell):
                 raise node.fail(
@@ -199,6 +217,48 @@ def _check_layout(problem: Problem, items: dict[str, Node], structure_nodes: lis
     for cell in problem.anchors:
         if problem.inside(cell) and cell in taken and taken[cell] != "an aperture's rail":
             raise items["apertures"].fail(f"an aperture's rail overlaps {taken[cell]}")
+
+
+def _check_powered(problem: Problem, structure_nodes: list[Node]) -> None:
+    """Refuse an initial structure that the simulator would find cut off from every powered rail."""
+    from inchworm.simulator.lattice import initial_state, unpowered
+
+    robot = unpowered(problem, initial_state(problem).robots)
+    if robot is not None:
+        node = structure_nodes[problem.structure.index(robot.pose)]
+        raise node.fail(f"robot {robot.pose} is not connected to a powered rail, through other structure "
+                        "robots or directly (every robot must be, at all times)")
+
+
+def _check_goal(problem: Problem, node: Node) -> None:
+    """Refuse goals that no plan can reach, on which the simulator and the planning task would disagree."""
+    goal = problem.goal
+    items = node.value
+    if goal.reach is not None and not problem.reach_cells():
+        raise items["reach"].fail(f"no point next to the reach target {list(goal.reach)} can hold a robot: "
+                                  "each is outside the grid, an obstacle or an aperture's rail")
+    occupied = items.get("occupied")
+    cell_nodes = occupied.value if occupied is not None and isinstance(occupied.value, list) else None
+    for index, cell in enumerate(goal.occupied):
+        why = problem.forbidden(cell)
+        if why:
+            where = cell_nodes[index] if cell_nodes is not None else occupied
+            raise where.fail(f"goal cell {list(cell)} is {why}: a robot's connector can never be there")
+    robots = problem.robots + len(problem.structure)
+    if len(set(goal.occupied)) > ROBOT_LENGTH * robots:
+        raise occupied.fail(f"{len(set(goal.occupied))} goal cells need more than the {robots} robots there are")
+    pose_nodes = items["robots"].value if "robots" in items else []
+    claimed: dict[Cell, Pose] = {}
+    for pose, pose_node in zip(goal.poses, pose_nodes):
+        for cell in pose.cells():
+            why = problem.forbidden(cell)
+            if why:
+                raise pose_node.fail(f"goal robot {pose} reaches {list(cell)}, which is {why}")
+            other = claimed.setdefault(cell, pose)
+            if other != pose:
+                raise pose_node.fail(f"goal robot {pose} overlaps goal robot {other} at {list(cell)}")
+    if len(set(goal.poses)) > robots:
+        raise items["robots"].fail(f"{len(set(goal.poses))} goal robots, but only {robots} robots")
 
 
 def load_problem(path: Path | str) -> Problem:

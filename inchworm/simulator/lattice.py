@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, replace
 
+from inchworm.dsl.expressions import AXES
 from inchworm.model.geometry import Cell, Pose, is_bar, neighbours, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
@@ -63,23 +64,15 @@ def _fmt(cell: Cell) -> str:
     return f"({cell[0]},{cell[1]},{cell[2]})"
 
 
-def _environment(problem: Problem, cell: Cell) -> str:
-    """Why no robot may stand on ``cell`` whatever the robots do, or '' when one may."""
-    if not problem.inside(cell):
-        return "outside the grid"
-    if cell in problem.obstacles:
-        return "an obstacle"
-    if cell in problem.anchors:
-        return "an aperture's rail"
-    return ""
-
-
 def local_failure(problem: Problem, state: State, step: Step, occupancy: dict[Cell, Robot] | None = None) -> str | None:
     """Why the step's local preconditions fail in ``state``, or None when it applies."""
     action = step.action
     occupancy = state.occupancy() if occupancy is None else occupancy
     anchors = problem.anchors
     if action.schema.draws_robot:
+        if not any(a.pose.origin == action.origin and a.pose.axis == action.schema.aperture_axis
+                   for a in problem.apertures):
+            return f"no aperture along {AXES[action.schema.aperture_axis]} at {_fmt(action.origin)}"
         if not state.outside:
             return "no robot is left outside"
         if step.robot is not None and step.robot not in state.outside:
@@ -97,7 +90,7 @@ def local_failure(problem: Problem, state: State, step: Step, occupancy: dict[Ce
         if mover.structure:
             return f"the robot at {action.before_pose} is part of the structure and cannot move"
     for cell in action.free:
-        blocked = _environment(problem, cell)
+        blocked = problem.forbidden(cell)
         if blocked:
             return f"cell {_fmt(cell)} is {blocked}"
         if cell in occupancy:
@@ -146,21 +139,29 @@ def _reorder(cells: tuple[Cell, ...], action: GroundAction) -> tuple[Cell, ...]:
 
 def check_global(problem: Problem, state: State) -> str | None:
     """The first global rule the state breaks, or None."""
-    anchors = problem.anchors
     seen: dict[Cell, str] = {}
     for robot in state.robots:
         if not is_bar(robot.cells):
             return f"robot {robot.name} is not four consecutive connectors"
         for cell in robot.cells:
-            blocked = _environment(problem, cell)
+            blocked = problem.forbidden(cell)
             if blocked:
                 return f"robot {robot.name} meets {_fmt(cell)}, which is {blocked}"
             if cell in seen:
                 return f"robots {seen[cell]} and {robot.name} overlap at {_fmt(cell)}"
             seen[cell] = robot.name
-    owner = {cell: robot for robot in state.robots for cell in robot.cells}
+    robot = unpowered(problem, state.robots)
+    if robot is not None:
+        return f"robot {robot.name} at {robot.pose} is not connected to the powered structure"
+    return None
+
+
+def unpowered(problem: Problem, robots: tuple[Robot, ...]) -> Robot | None:
+    """The first robot with no chain of face-adjacent connectors to a powered rail, or None."""
+    anchors = problem.anchors
+    owner = {cell: robot for robot in robots for cell in robot.cells}
     powered: set[str] = set()
-    queue = deque(r for r in state.robots if any(n in anchors for c in r.cells for n in neighbours(c)))
+    queue = deque(r for r in robots if any(n in anchors for c in r.cells for n in neighbours(c)))
     powered.update(r.name for r in queue)
     while queue:
         robot = queue.popleft()
@@ -170,10 +171,7 @@ def check_global(problem: Problem, state: State) -> str | None:
                 if other is not None and other.name not in powered:
                     powered.add(other.name)
                     queue.append(other)
-    for robot in state.robots:
-        if robot.name not in powered:
-            return f"robot {robot.name} at {robot.pose} is not connected to the powered structure"
-    return None
+    return next((r for r in robots if r.name not in powered), None)
 
 
 def goal_reached(problem: Problem, state: State) -> bool:
