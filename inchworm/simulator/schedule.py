@@ -20,8 +20,10 @@ from itertools import combinations
 from pathlib import Path
 from typing import Any, Protocol
 
+from inchworm.dsl.source import parse_yaml, read_text
 from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell
+from inchworm.model.problem import Problem
 from inchworm.simulator.lattice import (
     Replay, State, Step, StepError, apply, check_global, goal_reached, initial_state, replay,
 )
@@ -161,7 +163,7 @@ class Schedule:
         }
 
 
-def build_schedule(problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
+def build_schedule(problem: Problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
                    variant: str = "", require_goal: bool = True) -> tuple[Schedule, ScheduleCheck]:
     """Check the time steps (``check_schedule``) and name each step's robot and cells from the replay.
 
@@ -195,7 +197,7 @@ def _entry(state: State, after: State, step: Step, number: int, time: int) -> Sc
     return Scheduled(number, time, step.label, moved.name, before, moved.cells, moved.structure)
 
 
-def schedule_plan(problem, steps: Sequence[Step], variant: str = "",
+def schedule_plan(problem: Problem, steps: Sequence[Step], variant: str = "",
                   require_goal: bool = True) -> tuple[Schedule, ScheduleCheck]:
     """The ASAP schedule of a plan, checked; ``check.ok`` is False when the plan itself fails."""
     times = asap_times(steps)
@@ -220,7 +222,7 @@ class ScheduleCheck:
         return Replay(self.states, None if self.ok else (self.failed_step or len(self.states)), self.reason)
 
 
-def check_schedule(problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
+def check_schedule(problem: Problem, layers: Sequence[Sequence[Step]], numbers: Sequence[Sequence[int]] | None = None,
                    require_goal: bool = True) -> ScheduleCheck:
     """Every interleaving of every time step is valid, and the last reaches the goal.
 
@@ -375,8 +377,6 @@ class ScheduleFile:
 
 def _locate(text: str, path: str, keys: Sequence[str | int]) -> Position:
     """Where the value at ``keys`` lies in the JSON text (YAML's parser remembers positions)."""
-    from inchworm.dsl.source import parse_yaml
-
     node = parse_yaml(text, path)
     for key in keys:
         if isinstance(node.value, dict) and key in node.value:
@@ -391,16 +391,13 @@ def _locate(text: str, path: str, keys: Sequence[str | int]) -> Position:
 def read_schedule(path: Path | str, reader: StepReader) -> ScheduleFile:
     """Read a schedule file's time steps into simulator steps; bad input raises ``InputError``."""
     path = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as error:
-        raise InputError(Position(path, 1, 1), f"cannot read schedule: {error.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError(Position(path, 1, 1), "the schedule is not UTF-8 text") from None
+    text = read_text(path, "schedule")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:
         raise InputError(Position(path, error.lineno, error.colno), f"malformed JSON: {error.msg}") from None
+    except RecursionError:
+        raise InputError(Position(path, 1, 1), "malformed schedule: lists and objects nested too deeply") from None
 
     def fail(keys: Sequence[str | int], message: str) -> InputError:
         return InputError(_locate(text, path, keys), message)
@@ -452,7 +449,7 @@ def claim_mismatch(schedule: Schedule, claims: Sequence[Sequence[dict]]) -> tupl
     return None
 
 
-def validate_schedule(problem, file: ScheduleFile, variant: str = "") -> tuple[Schedule, ScheduleCheck]:
+def validate_schedule(problem: Problem, file: ScheduleFile, variant: str = "") -> tuple[Schedule, ScheduleCheck]:
     """Check a schedule file: its time steps (``check_schedule``), then the robots and cells it names."""
     schedule, checked = build_schedule(problem, file.layers, file.numbers, variant)
     if checked.ok:
