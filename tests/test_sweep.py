@@ -204,6 +204,15 @@ def test_instances_are_deterministic_problem_files(tmp_path):
             assert problem.goal.reach[2] == 0
     other = load_sweep(write(tmp_path / "t.yaml", (tmp_path / "s.yaml").read_text().replace("seed: 7", "seed: 8")))
     assert [i.text for i in instances(other)] != [i.text for i in first]
+    listed = load_sweep(write(tmp_path / "c.yaml", """\
+        seed: 7
+        cells: [[6, grid], [8, 3], [6, 6]]
+        instances: 1
+        limits: {time: 5, memory: 1000}
+        """))
+    assert listed.cells == ((6, 6), (8, 3))  # [6, grid] is [6, 6]: one cell
+    same = [i for i in first if i.goal == "reach-floor" and i.index == 0 and (i.gs, i.robots) in listed.cells]
+    assert [i.text.split("\n", 1)[1] for i in instances(listed)] == [i.text.split("\n", 1)[1] for i in same]
 
 
 BAD_SWEEPS = [
@@ -222,6 +231,9 @@ BAD_SWEEPS = [
     ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 500}\nsearch: [lama]\n", "4:1", "unknown field 'search'"),
     ("grid: [6]\nlimits: {time: 5, memory: 500}\n", "1:1", "needs the field 'instances'"),
     ("grid: [6\ninstances: 1\n", "2:10", "malformed YAML"),
+    ("instances: 1\nlimits: {time: 5, memory: 500}\n", "1:1", "needs the field 'grid' (or 'cells')"),
+    ("grid: [6]\ncells: [[6, 6]]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "2:1", "not both"),
+    ("cells: [[6, 6], [8]]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "1:17", "a cell is [GS, robots]"),
 ]
 
 

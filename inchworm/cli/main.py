@@ -234,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep = commands.add_parser("sweep", help="coverage sweeps on Dask (the paper's Figures 5 and 6)")
     sweep.add_argument("sweep", metavar="SWEEP.yaml")
-    sweep.add_argument("-o", "--output", required=True, metavar="DIR",
+    sweep.add_argument("-o", "--output", type=output_dir, required=True, metavar="DIR",
                        help="instances, results.csv, plans, figures; rerunning resumes")
     sweep.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                        help="a running Dask scheduler (default: a local cluster)")

@@ -20,6 +20,7 @@ from pathlib import Path
 
 PHASES = ("generate", "translate", "search", "plan")  # "plan": a planner other than fd, not split
 GROUNDING_PHASES = ("generate", "translate")
+STOP_GRACE_SECONDS = 3.0  # between SIGTERM and SIGKILL: Fast Downward's runner stops its group in 2 s
 _current = ["generate"]
 
 
@@ -33,15 +34,22 @@ def _limit_memory(megabytes: int) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
+def _terminate(signum, frame) -> None:
+    from inchworm.errors import Terminated
+
+    raise Terminated()  # unwinds through the planner runners, which stop their process groups
+
+
 def _die_with_parent() -> None:
-    """When the worker goes away (Ctrl-C, a cluster shut down), take the planner down with us."""
+    """When the worker goes away (Ctrl-C, a cluster shut down), stop as at the limit: SIGTERM, then SIGKILL."""
     parent = os.getppid()
 
     def watch() -> None:
-        while True:
+        while os.getppid() == parent:
             time.sleep(0.5)
-            if os.getppid() != parent:
-                os.killpg(0, signal.SIGKILL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(STOP_GRACE_SECONDS)
+        os.killpg(0, signal.SIGKILL)
 
     threading.Thread(target=watch, daemon=True).start()
 
@@ -140,6 +148,7 @@ def run(job: dict, work: Path) -> dict:
 
 def main() -> None:
     job = json.load(sys.stdin)
+    signal.signal(signal.SIGTERM, _terminate)
     _die_with_parent()
     _limit_memory(job["memory_limit"])
     with tempfile.TemporaryDirectory(prefix="inchworm-job-") as work:
@@ -151,6 +160,8 @@ def main() -> None:
                               f"memory limit in {_current[0]}")
         except Exception as error:  # recorded as the job's outcome; the sweep goes on
             result = _failure("error", f"{type(error).__name__}: {error}")
+        except BaseException:  # Terminated: stopped at the limit; the worker records it from the phase
+            sys.exit(1)
     result["peak_mb"] = _peak_mb(in_process=job["via"] == "fdr" or job["planner"] != "fd")
     print("result " + json.dumps(result), flush=True)
 

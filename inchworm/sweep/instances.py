@@ -59,14 +59,9 @@ def make_instance(sweep: Sweep, gs: int, robots: int, generator: GoalGenerator, 
 
 
 def instances(sweep: Sweep) -> list[Instance]:
-    """Every instance of the sweep, in a stable order: grid, robots, goal generator, index."""
-    result = []
-    for gs in sweep.grids:
-        for robots in sweep.robots:
-            count = gs if robots == "grid" else robots
-            for generator in sweep.goals:
-                result += [make_instance(sweep, gs, count, generator, i) for i in range(sweep.instances)]
-    return list({i.name: i for i in result}.values())  # robots: [grid, 8] meet at GS=8
+    """Every instance of the sweep, in a stable order: cell (grid, robots), goal generator, index."""
+    return [make_instance(sweep, gs, robots, generator, i) for gs, robots in sweep.cells
+            for generator in sweep.goals for i in range(sweep.instances)]
 
 
 def write_instances(items: list[Instance], outdir: Path) -> Path:

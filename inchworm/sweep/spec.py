@@ -43,8 +43,7 @@ class Sweep:
     name: str
     source: Path
     seed: int
-    grids: tuple[int, ...]
-    robots: tuple[int | str, ...]  # a number, or "grid" for robots = GS
+    cells: tuple[tuple[int, int], ...]  # (GS, robots): grid x robots, or listed as the paper's GS10_A5
     variants: tuple[str, ...]
     planners: tuple[str, ...]
     searches: tuple[str, ...]
@@ -55,8 +54,9 @@ class Sweep:
     limits: Limits
 
 
-FIELDS_REQUIRED = ("grid", "instances", "limits")
-FIELDS_OPTIONAL = ("name", "seed", "robots", "variants", "planners", "searches", "via", "packs", "goal")
+FIELDS_REQUIRED = ("instances", "limits")
+FIELDS_OPTIONAL = ("name", "seed", "grid", "robots", "cells", "variants", "planners", "searches", "via", "packs",
+                   "goal")
 
 
 def _items(node: Node | None, what: str, default: list) -> list[Node]:
@@ -94,18 +94,40 @@ def _grids(node: Node) -> tuple[int, ...]:
     return tuple(values)
 
 
+def _robot_count(node: Node) -> int | str:
+    if node.value == "grid":
+        return "grid"
+    if isinstance(node.value, int) and not isinstance(node.value, bool):
+        return integer(node, "robots", minimum=1)
+    raise node.fail(f"robots must be a whole number or 'grid' (robots = GS), not {node.value!r}")
+
+
 def _robots(node: Node | None) -> tuple[int | str, ...]:
     nodes = _items(node, "robots", ["grid"])
-    values: list[int | str] = []
-    for n in nodes:
-        if n.value == "grid":
-            values.append("grid")
-        elif isinstance(n.value, int) and not isinstance(n.value, bool):
-            values.append(integer(n, "robots", minimum=1))
-        else:
-            raise n.fail(f"robots must be a whole number or 'grid' (robots = GS), not {n.value!r}")
+    values = [_robot_count(n) for n in nodes]
     _unique(nodes, values, "robots")
     return tuple(values)
+
+
+def _cells(items: dict[str, Node], root: Node) -> tuple[tuple[int, int], ...]:
+    """``grid`` x ``robots``, or ``cells: [[GS, robots], ...]``; robots = ``grid`` means GS."""
+    if "cells" in items and "grid" in items:
+        raise InputError(root.at("cells"), "give grid (with robots) or cells, not both")
+    if "cells" not in items:
+        if "grid" not in items:
+            raise root.fail("a sweep file needs the field 'grid' (or 'cells')")
+        pairs = [(gs, robots) for gs in _grids(items["grid"]) for robots in _robots(items.get("robots"))]
+    else:
+        if "robots" in items:
+            raise InputError(root.at("robots"), "with cells, each cell names its robots: [GS, robots]")
+        pairs = []
+        for node in _items(items["cells"], "cells", []):
+            pair = sequence(node, "a cell [GS, robots]")
+            if len(pair) != 2:
+                raise node.fail("a cell is [GS, robots], e.g. [10, 5]")
+            pairs.append((integer(pair[0], "a grid size", minimum=MIN_GRID), _robot_count(pair[1])))
+    cells = [(gs, gs if robots == "grid" else robots) for gs, robots in pairs]
+    return tuple(dict.fromkeys(cells))  # robots [grid, 8] meet at GS 8
 
 
 def _resolve_pack(reference: str, base: Path) -> str:
@@ -181,8 +203,7 @@ def parse_sweep(root: Node, source: Path) -> Sweep:
         name=text(items["name"], "the name") if "name" in items else source.stem,
         source=source,
         seed=seed,
-        grids=_grids(items["grid"]),
-        robots=_robots(items.get("robots")),
+        cells=_cells(items, root),
         variants=_choices(items.get("variants"), "variant", tuple(VARIANTS), ["caco"]),
         planners=_choices(items.get("planners"), "planner", tuple(PLANNERS), ["fd"]),
         searches=_choices(items.get("searches"), "search", tuple(SEARCHES), ["lama"]),

@@ -16,7 +16,7 @@ import tempfile
 import time
 from typing import IO
 
-from inchworm.sweep.child import GROUNDING_PHASES
+from inchworm.sweep.child import GROUNDING_PHASES, STOP_GRACE_SECONDS
 from inchworm.sweep.jobs import Job
 
 GRACE_SECONDS = 1.0  # past the limit, so that Fast Downward's own limit reports first when it can
@@ -44,11 +44,20 @@ def _wait(pid: int, output: IO[bytes], limit: float) -> tuple[bool, float]:
         time.sleep(0.05)
 
 
-def _kill_group(pid: int) -> None:
+def _signal_group(pid: int, signum: int) -> None:
     try:
-        os.killpg(pid, signal.SIGKILL)
+        os.killpg(pid, signum)
     except ProcessLookupError:
         pass
+
+
+def _stop(pid: int) -> None:
+    """SIGTERM, so the child stops the planners it started in their own groups; then SIGKILL its group."""
+    _signal_group(pid, signal.SIGTERM)
+    deadline = time.monotonic() + STOP_GRACE_SECONDS
+    while time.monotonic() < deadline and os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is None:
+        time.sleep(0.05)
+    _signal_group(pid, signal.SIGKILL)
 
 
 def _read_output(stdout: str) -> tuple[str, dict | None]:
@@ -84,7 +93,9 @@ def run_job(job: Job) -> dict:
         child.stdin.write(json.dumps(job.message()).encode())
         child.stdin.close()
         exited, started = _wait(child.pid, out, job.time_limit)
-        _kill_group(child.pid)  # at the limit, and after a normal exit any planner left behind
+        if not exited:
+            _stop(child.pid)
+        _signal_group(child.pid, signal.SIGKILL)  # anything left in its group
         _, status, usage = os.wait4(child.pid, 0)
         child.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
