@@ -12,7 +12,9 @@ from pathlib import Path
 
 from inchworm.compiler.variants import LiftedAction, Variant
 from inchworm.dsl.expressions import AXES
-from inchworm.errors import InputError, Position
+from inchworm import limits
+from inchworm.dsl.source import read_text
+from inchworm.errors import InputError, Position, quote
 from inchworm.model.geometry import Cell, add
 from inchworm.model.grounding import GroundAction, Grounding, Schema
 from inchworm.model.problem import Problem
@@ -73,6 +75,14 @@ class Signature:
         return "(" + " ".join([self.action.name] + self.ground_args(origin, robot, outside)) + ")"
 
 
+def _index(name: str) -> int:
+    """The number in an object name such as ``x12`` or ``n3``: ASCII digits only, no sign."""
+    digits = name[1:]
+    if not (digits.isascii() and digits.isdigit()) or len(digits) > limits.active().number_digits:
+        raise ValueError(name)
+    return int(digits)
+
+
 def connector1(action: LiftedAction, origin: Cell) -> Cell | None:
     """Where the mover's connector 1 is, in non-canonical variants."""
     rep = action.before_rep()
@@ -95,23 +105,23 @@ class PlanReader:
     def step(self, line: str, where: Position) -> Step:
         body = line.strip()
         if not (body.startswith("(") and body.endswith(")")):
-            raise InputError(where, f"expected a ground action '(name arg ...)', found '{body}'")
+            raise InputError(where, f"expected a ground action '(name arg ...)', found {quote(body)}")
         words = body[1:-1].lower().split()
         if not words:
             raise InputError(where, "empty action '()'")
         signature = self.by_name.get(words[0])
         if signature is None:
-            raise InputError(where, f"unknown action '{words[0]}' for variant {self.variant.name}")
+            raise InputError(where, f"unknown action {quote(words[0])} for variant {self.variant.name}")
         params = signature.parameters()
         args = words[1:]
         if len(args) != len(params):
-            raise InputError(where, f"'{words[0]}' takes {len(params)} arguments, not {len(args)}")
+            raise InputError(where, f"{quote(words[0])} takes {len(params)} arguments, not {len(args)}")
         values = dict(zip((p for p, _ in params), args))
         try:
-            origin = tuple(int(values[offset_param(i, 0)][1:]) for i in range(3))
-            outside = int(values["?c1"][1:]) if signature.counted else None
+            origin = tuple(_index(values[offset_param(i, 0)]) for i in range(3))
+            outside = _index(values["?c1"]) if signature.counted else None
         except (ValueError, KeyError):
-            raise InputError(where, f"malformed arguments in '{body}'") from None
+            raise InputError(where, f"malformed arguments in {quote(body)}") from None
         robot = values.get("?r")
         expected = signature.ground_name(origin, robot, outside)
         if expected != "(" + " ".join(words) + ")":
@@ -122,12 +132,11 @@ class PlanReader:
     def read(self, path: Path | str) -> list[Step]:
         """Steps of a plan file; ``;`` starts a comment, as in Fast Downward's plans."""
         path = Path(path)
-        try:
-            lines = path.read_text(encoding="utf-8").splitlines()
-        except OSError as error:
-            raise InputError(Position(str(path), 1, 1), f"cannot read plan: {error.strerror}") from None
+        lines = read_text(path, "plan").splitlines()
+        bound = limits.active()
         steps: list[Step] = []
         for number, line in enumerate(lines, 1):
+            bound.check("plan_line_chars", len(line), Position(str(path), number, 1), "the length of this line")
             content = line.split(";", 1)[0]
             if content.strip():
                 column = len(content) - len(content.lstrip()) + 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from inchworm.dsl.spec import ActionSpec
+from inchworm.errors import InputError
 from inchworm.model.geometry import Cell, Direction, Pose, sub
 from inchworm.model.grounding import Schema, build_schemas, canonical_schemas
 
@@ -89,7 +90,17 @@ def lifted_actions(specs: tuple[ActionSpec, ...], variant: Variant) -> tuple[Lif
         actions = [LiftedAction(s, None) for s in canonical_schemas(schemas)]
     else:
         actions = [LiftedAction(s, r) for s in schemas for r in ((False,) if s.draws_robot else (False, True))]
-    names = [a.name for a in actions]
-    if len(set(names)) != len(names):
-        raise AssertionError(f"two lifted actions share a name in variant {variant.name}")
+    _check_names(actions, specs)
     return tuple(actions)
+
+
+def _check_names(actions: list[LiftedAction], specs: tuple[ActionSpec, ...]) -> None:
+    """Refuse two specs whose generated names meet (``traverse`` in frame ``pz`` and a spec ``traverse_pz``)."""
+    by_name = {spec.name: spec for spec in specs}
+    first: dict[str, LiftedAction] = {}
+    for action in actions:
+        other = first.setdefault(action.name, action)
+        if other is not action and other.schema.spec != action.schema.spec:
+            a, b = sorted((by_name[other.schema.spec], by_name[action.schema.spec]), key=lambda s: specs.index(s))
+            raise InputError(b.source, f"action '{b.name}' generates the name '{action.name}', which action "
+                                       f"'{a.name}' at {a.source} generates too: rename one")

@@ -5,10 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
+from typing import TYPE_CHECKING
 
 from lark import Lark, Token, Transformer, UnexpectedInput, v_args
 
-from inchworm.errors import InputError, Position
+from inchworm import limits
+from inchworm.errors import InputError, Position, quote
+
+if TYPE_CHECKING:
+    from inchworm.dsl.source import Node
 
 UNITS = "uvw"
 AXES = "xyz"
@@ -48,13 +53,28 @@ class WorldAxis:
 
 
 class ExpressionError(Exception):
-    def __init__(self, line: int, column: int, message: str) -> None:
-        self.line, self.column, self.message = line, column, message
+    """An error at the character ``index`` of the expression."""
+
+    def __init__(self, index: int, message: str) -> None:
+        self.index, self.message = index, message
         super().__init__(message)
 
 
 def _sign(token: Token | None) -> int:
     return -1 if token is not None and str(token) == "-" else 1
+
+
+def _number(sign: Token | None, token: Token) -> int:
+    """A signed INT token, refused when it has too many digits or lies beyond the extent limit."""
+    active = limits.active()
+    if len(token) > active.number_digits:
+        raise ExpressionError(token.start_pos, f"a number of {len(token):,} digits (the limit is "
+                                               f"{active.number_digits}: --limit number_digits=N)")
+    value = _sign(sign) * int(token)
+    if abs(value) > active.extent:
+        raise ExpressionError(token.start_pos, f"{value} lies farther than {active.extent} lattice units from the "
+                                               "mover (--limit extent=N)")
+    return value
 
 
 @v_args(inline=True)
@@ -63,10 +83,10 @@ class _ToObjects(Transformer):
         sign = next((t for t in tokens if t.type == "SIGN"), None)
         number = next(t for t in tokens if t.type == "INT")
         unit = next((t for t in tokens if t.type == "UNIT"), None)
-        value = _sign(sign) * int(number)
+        value = _number(sign, number)
         if unit is None:
             if value != 0:
-                raise ExpressionError(number.line, number.column, f"'{number}' needs a unit: u, v or w")
+                raise ExpressionError(number.start_pos, f"'{number}' needs a unit: u, v or w")
             return ("", 0, number)
         return (str(unit), value, unit)
 
@@ -81,22 +101,26 @@ class _ToObjects(Transformer):
             if token.type == "SIGN":
                 sign = token
             elif token.type == "INT":
-                values.append(_sign(sign) * int(token))
+                values.append(_number(sign, token))
                 sign = None
             elif token.type == "UNIT":
                 unit = token
         first = tokens[0]
         low, high = values[0], values[-1]
         if low > high:
-            raise ExpressionError(first.line, first.column, f"empty range {low}..{high}: write the low end first")
+            raise ExpressionError(first.start_pos, f"empty range {low}..{high}: write the low end first")
         if unit is None:
             if (low, high) != (0, 0):
-                raise ExpressionError(first.line, first.column, "a range needs a unit: u, v or w")
+                raise ExpressionError(first.start_pos, "a range needs a unit: u, v or w")
             return ("", range(0, 1), first)
         return (str(unit), range(low, high + 1), unit)
 
     def cell(self, *spans: tuple[str, range, Token]) -> list[Vec]:
         ranges = _per_unit(spans, default=range(0, 1))
+        count = len(ranges["u"]) * len(ranges["v"]) * len(ranges["w"])
+        if count > limits.active().spec_cells:
+            raise ExpressionError(spans[0][2].start_pos, f"these ranges name {count:,} cells (the limit is "
+                                                         f"{limits.active().spec_cells:,}: --limit spec_cells=N)")
         return [Vec(u, v, w) for u in ranges["u"] for v in ranges["v"] for w in ranges["w"]]
 
     def cells(self, *groups: list[Vec]) -> tuple[Vec, ...]:
@@ -104,6 +128,10 @@ class _ToObjects(Transformer):
         for group in groups:
             for cell in group:
                 seen.setdefault(cell)
+        limit = limits.active().spec_cells
+        if len(seen) > limit:
+            raise ExpressionError(0, f"the expression names {len(seen):,} cells (the limit is {limit:,}: "
+                                     "--limit spec_cells=N)")
         return tuple(seen)
 
     def direction(self, *tokens: Token) -> LocalDirection:
@@ -124,7 +152,7 @@ def _per_unit(items, default=0) -> dict:
         if not unit:
             continue
         if unit in seen:
-            raise ExpressionError(token.line, token.column, f"the unit '{unit}' appears twice")
+            raise ExpressionError(token.start_pos, f"the unit '{unit}' appears twice")
         seen.add(unit)
         result[unit] = value
     return result
@@ -144,34 +172,34 @@ _EXPECTED = {
 }
 
 
-def parse(text: str, start: str, where: Position):
-    """Parse ``text`` as the rule ``start``; errors point into the YAML file at ``where``."""
+def parse(text: str, start: str, where: Position | Node):
+    """Parse ``text`` as the rule ``start``; errors point into the YAML file at ``where``.
+
+    ``where`` is the string's node (errors then point at the very character, also inside
+    folded or escaped strings) or the position of its first character.
+    """
     try:
         tree = _parser().parse(text, start=start)
         return _ToObjects().transform(tree)
     except UnexpectedInput as error:
-        line, column = getattr(error, "line", 1), getattr(error, "column", 1)
-        found = _found(text, error)
-        raise InputError(_shift(where, line, column), f"expected {_EXPECTED[start]}, found {found}") from None
+        index = getattr(error, "pos_in_stream", None)
+        index = len(text) if index is None else index
+        found = "the end of the expression" if index >= len(text) else quote(text[index])
+        raise InputError(_locate(where, text, index), f"expected {_EXPECTED[start]}, found {found}") from None
     except ExpressionError as error:
-        raise InputError(_shift(where, error.line, error.column), error.message) from None
+        raise InputError(_locate(where, text, error.index), error.message) from None
     except Exception as error:  # lark wraps transformer errors in VisitError
         inner = getattr(error, "orig_exc", None)
         if isinstance(inner, ExpressionError):
-            raise InputError(_shift(where, inner.line, inner.column), inner.message) from None
+            raise InputError(_locate(where, text, inner.index), inner.message) from None
         raise
 
 
-def _found(text: str, error: UnexpectedInput) -> str:
-    position = getattr(error, "pos_in_stream", None)
-    if position is None or position >= len(text):
-        return "the end of the expression"
-    return repr(text[position])
-
-
-def _shift(where: Position, line: int, column: int) -> Position:
-    if line is None or line < 1:
-        return where
-    if line == 1:
-        return Position(where.file, where.line, where.column + (column or 1) - 1)
-    return Position(where.file, where.line + line - 1, column or 1)
+def _locate(where: Position | Node, text: str, index: int) -> Position:
+    if not isinstance(where, Position):
+        return where.position_of(min(index, len(text) - 1)) if text else where.pos
+    before = text[:index]
+    line_start = before.rfind("\n") + 1
+    if line_start == 0:
+        return Position(where.file, where.line, where.column + index)
+    return Position(where.file, where.line + before.count("\n"), index - line_start + 1)

@@ -8,10 +8,12 @@ from dataclasses import dataclass
 from inchworm.dsl import expressions
 from inchworm.dsl.expressions import LocalDirection, Vec, WorldAxis
 from inchworm.dsl.source import Node, boolean, mapping, sequence, text
-from inchworm.errors import InputError, Position
+from inchworm.errors import InputError, Position, quote
 
 ROBOT_LENGTH = 4
-NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+NAME = re.compile(r"[a-z][a-z0-9_]*")
+NAME_CHARACTER = re.compile(r"[a-z0-9_]")
+MAX_NAME = 64  # generated names add a frame tag; planners and validators print them whole
 FIELDS = ("name", "description", "employable", "draws_robot", "displacement", "axis",
           "free", "occupied", "supported", "becomes")
 
@@ -62,15 +64,20 @@ def _expression(items: dict[str, Node], key: str, rule: str, default):
     node = items.get(key)
     if node is None:
         return default
-    return expressions.parse(text(node, key), rule, node.pos)
+    return expressions.parse(text(node, key), rule, node)
 
 
 def parse_spec(node: Node) -> ActionSpec:
     """Build one spec from its YAML mapping, checking that its local checks are sound."""
     items = mapping(node, required=("name", "displacement", "becomes"), optional=FIELDS, what="an action")
     name = text(items["name"], "name")
-    if not NAME.match(name):
-        raise items["name"].fail(f"action name '{name}' must be lower case letters, digits and '_'")
+    bad = next((i for i, c in enumerate(name) if not NAME_CHARACTER.fullmatch(c)), None)
+    if bad is not None or not NAME.fullmatch(name):
+        where = items["name"].position_of(bad) if bad is not None else items["name"].pos
+        raise InputError(where, f"action name {quote(name)} must be lower case letters, digits and '_', "
+                                "starting with a letter")
+    if len(name) > MAX_NAME:
+        raise items["name"].fail(f"action name {quote(name)} is longer than {MAX_NAME} characters")
     draws = boolean(items["draws_robot"], "draws_robot") if "draws_robot" in items else False
     employable: tuple[WorldAxis, ...] = ()
     if draws:
@@ -82,10 +89,10 @@ def parse_spec(node: Node) -> ActionSpec:
         entries = sequence(items["employable"], "employable")
         if not entries:
             raise items["employable"].fail("employable needs at least one axis")
-        employable = tuple(expressions.parse(text(e, "an axis"), "world_axis", e.pos) for e in entries)
+        employable = tuple(expressions.parse(text(e, "an axis"), "world_axis", e) for e in entries)
     becomes = text(items["becomes"], "becomes")
     if becomes not in ("transit", "structure"):
-        raise items["becomes"].fail(f"becomes must be 'transit' or 'structure', not '{becomes}'")
+        raise items["becomes"].fail(f"becomes must be 'transit' or 'structure', not {quote(becomes)}")
     spec = ActionSpec(
         name=name,
         description=text(items["description"], "description") if "description" in items else "",
