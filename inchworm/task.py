@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from inchworm import limits
 from inchworm.compiler import pddl
 from inchworm.compiler.naming import PlanReader
 from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
@@ -138,4 +139,15 @@ def load(problem: str | Path, actions: Sequence[str] = DEFAULT_PACKS, variant: s
     specs = load_actions(tuple(actions))
     loaded = load_problem(problem)
     chosen = VARIANTS[variant]
-    return Task(loaded, specs, chosen, lifted_actions(specs, chosen))
+    lifted = lifted_actions(specs, chosen)
+    _check_size(loaded, lifted, chosen)
+    return Task(loaded, specs, chosen, lifted)
+
+
+def _check_size(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> None:
+    """Refuse, before grounding, a task whose ground operators could not fit in memory."""
+    X, Y, Z = problem.size
+    agents = 1 if variant.countable else max(1, problem.robots + len(problem.structure))
+    limits.active().check("ground_operators", len(actions) * X * Y * Z * agents, Position(problem.path, 1, 1),
+                          "the estimate of ground operators (lifted actions x grid cells"
+                          + (" x robots)" if agents > 1 else ")"))
