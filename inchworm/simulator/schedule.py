@@ -186,14 +186,10 @@ def build_schedule(problem: Problem, layers: Sequence[Sequence[Step]], numbers: 
 
 
 def _entry(state: State, after: State, step: Step, number: int, time: int) -> Scheduled:
+    """The robot lying on the step's ``after`` cells is the one that moved (or entered)."""
     action = step.action
-    if action.schema.draws_robot:
-        moved = after.robots[-1]
-        before: tuple[Cell, ...] = ()
-    else:
-        mover = state.occupancy()[action.before[0]]
-        moved = next(r for r in after.robots if r.name == mover.name)
-        before = mover.cells
+    moved = next(r for r in after.robots if action.after[0] in r.cells)
+    before = () if action.schema.draws_robot else next(r for r in state.robots if r.name == moved.name).cells
     return Scheduled(number, time, step.label, moved.name, before, moved.cells, moved.structure)
 
 
