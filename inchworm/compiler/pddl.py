@@ -1,6 +1,12 @@
-"""The PDDL writer: a domain per variant from the schemas, and a problem from the model."""
+"""The PDDL writer: a domain per variant from the schemas, and a problem from the model.
+
+Every part is built first as data (types, predicates, ``Atom`` literals, goals), then
+written as text; ``compiler/up.py`` builds the unified-planning problem from the same data.
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 from inchworm.compiler.naming import Signature, coord_name, count_name, offset_param
 from inchworm.compiler.variants import (
@@ -11,109 +17,176 @@ from inchworm.model.geometry import Cell, Pose
 from inchworm.model.problem import Problem
 from inchworm.simulator import Robot, State, initial_state
 
-REQUIREMENTS = ":strips :typing :negative-preconditions :disjunctive-preconditions :existential-preconditions"
+REQUIREMENTS = (":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions")
+Typed = tuple[tuple[str, str], ...]  # (name, type) pairs: parameters or objects
 
 
-def _at(signature: Signature, rep: tuple[Cell, str]) -> str:
-    robot = "?r " if signature.agent else ""
-    return f"(at_robot {robot}{signature.cell_params(rep[0])} {rep[1]})"
+@dataclass(frozen=True)
+class Atom:
+    """One literal, ``(predicate arg ...)`` or its negation."""
+
+    predicate: str
+    args: tuple[str, ...]
+    negated: bool = False
+
+    def negate(self) -> Atom:
+        return Atom(self.predicate, self.args, not self.negated)
+
+    def __str__(self) -> str:
+        atom = "(" + " ".join((self.predicate, *self.args)) + ")"
+        return f"(not {atom})" if self.negated else atom
 
 
-def action_text(action: LiftedAction, variant: Variant) -> str:
+@dataclass(frozen=True)
+class AnyOf:
+    """A disjunction of atoms, written ``(not (and (not a) (not b)))``.
+
+    The same formula as ``(or a b)``; the PyPI ``pddl`` parser refuses ``or`` in a problem's
+    goal whatever the requirements, and reads this form (docs/api.md, "Standard parsers").
+    """
+
+    options: tuple[Atom, ...]
+
+    def __str__(self) -> str:
+        if len(self.options) == 1:
+            return str(self.options[0])
+        return "(not (and " + " ".join(str(o.negate()) for o in self.options) + "))"
+
+
+Condition = Atom | AnyOf
+
+
+@dataclass(frozen=True)
+class ActionParts:
+    name: str
+    parameters: Typed
+    preconditions: tuple[Atom, ...]
+    effects: tuple[Atom, ...]
+
+
+def types(variant: Variant) -> Typed:
+    """(type, parent) pairs; the parent ``object`` is PDDL's root."""
+    own = "countable" if variant.countable else "robot"
+    return (("xcoord", "coord"), ("ycoord", "coord"), ("zcoord", "coord"), ("coord", "object"),
+            ("angle", "object"), (own, "object"))
+
+
+def predicates(variant: Variant) -> tuple[tuple[str, Typed], ...]:
+    coords = (("?x", "xcoord"), ("?y", "ycoord"), ("?z", "zcoord"))
+    robot = () if variant.countable else (("?r", "robot"),)
+    outside = (("is_outside", (("?c", "countable"),)), ("robot_less", (("?c1", "countable"), ("?c2", "countable")))) \
+        if variant.countable else (("is_outside", (("?r", "robot"),)),)
+    return (("at_robot", robot + coords + (("?a", "angle"),)), ("dyn_at", coords), ("obstacle_at", coords),
+            ("supported", coords), *outside, ("at_aperture", coords + (("?a", "angle"),)),
+            ("plus_one", (("?c1", "coord"), ("?c2", "coord"))))
+
+
+def _cell(signature: Signature, offset: Cell) -> tuple[str, ...]:
+    return tuple(offset_param(i, offset[i]) for i in range(3))
+
+
+def _at(signature: Signature, rep: tuple[Cell, str]) -> Atom:
+    robot = ("?r",) if signature.agent else ()
+    return Atom("at_robot", robot + _cell(signature, rep[0]) + (rep[1],))
+
+
+def action_parts(action: LiftedAction, variant: Variant) -> ActionParts:
     sig = Signature(action, agent=not variant.countable)
     schema = action.schema
-    pre: list[str] = []
-    eff: list[str] = []
+    pre: list[Atom] = []
+    eff: list[Atom] = []
     for axis in range(3):
         values = list(sig.ranges[axis])
-        pre += [f"(plus_one {offset_param(axis, a)} {offset_param(axis, b)})" for a, b in zip(values, values[1:])]
+        pre += [Atom("plus_one", (offset_param(axis, a), offset_param(axis, b))) for a, b in zip(values, values[1:])]
     if schema.draws_robot:
         angle = CANONICAL_ANGLES[schema.aperture_axis]
-        pre.append(f"(at_aperture {sig.cell_params((0, 0, 0))} {angle})")
+        pre.append(Atom("at_aperture", _cell(sig, (0, 0, 0)) + (angle,)))
         if sig.agent:
-            pre.append("(is_outside ?r)")
-            eff.append("(not (is_outside ?r))")
+            pre.append(Atom("is_outside", ("?r",)))
+            eff.append(Atom("is_outside", ("?r",), True))
         else:
-            pre += ["(is_outside ?c1)", "(robot_less ?c1 ?c2)"]
-            eff += ["(not (is_outside ?c1))", "(is_outside ?c2)"]
+            pre += [Atom("is_outside", ("?c1",)), Atom("robot_less", ("?c1", "?c2"))]
+            eff += [Atom("is_outside", ("?c1",), True), Atom("is_outside", ("?c2",))]
     else:
         before = action.before_rep()
         pre.append(_at(sig, before))
-        pre.append(f"(not (supported {sig.cell_params((0, 0, 0))}))")
-        eff.append(f"(not {_at(sig, before)})")
+        pre.append(Atom("supported", _cell(sig, (0, 0, 0)), True))
+        eff.append(_at(sig, before).negate())
     for cell in schema.free:
-        pre.append(f"(not (dyn_at {sig.cell_params(cell)}))")
-        pre.append(f"(not (obstacle_at {sig.cell_params(cell)}))")
-    pre += [f"(supported {sig.cell_params(c)})" for c in schema.supported]
-    pre += [f"(dyn_at {sig.cell_params(c)})" for c in schema.occupied]
+        pre.append(Atom("dyn_at", _cell(sig, cell), True))
+        pre.append(Atom("obstacle_at", _cell(sig, cell), True))
+    pre += [Atom("supported", _cell(sig, c)) for c in schema.supported]
+    pre += [Atom("dyn_at", _cell(sig, c)) for c in schema.occupied]
     eff.append(_at(sig, action.after_rep()))
     before_cells, after_cells = set(schema.before), set(schema.after)
-    eff += [f"(not (dyn_at {sig.cell_params(c)}))" for c in schema.before if c not in after_cells]
-    eff += [f"(dyn_at {sig.cell_params(c)})" for c in schema.after if c not in before_cells]
+    eff += [Atom("dyn_at", _cell(sig, c), True) for c in schema.before if c not in after_cells]
+    eff += [Atom("dyn_at", _cell(sig, c)) for c in schema.after if c not in before_cells]
     if schema.becomes_structure:
-        eff += [f"(supported {sig.cell_params(c)})" for c in schema.after]
-    params = " ".join(f"{name} - {kind}" for name, kind in sig.parameters())
-    lines = [f"  (:action {action.name}", f"    :parameters ({params})", "    :precondition (and"]
-    lines += [f"      {p}" for p in pre]
+        eff += [Atom("supported", _cell(sig, c)) for c in schema.after]
+    return ActionParts(action.name, tuple(sig.parameters()), tuple(pre), tuple(eff))
+
+
+def _typed(pairs: Typed) -> str:
+    return " ".join(f"{name} - {kind}" for name, kind in pairs)
+
+
+def action_text(action: LiftedAction, variant: Variant) -> str:
+    parts = action_parts(action, variant)
+    lines = [f"  (:action {parts.name}", f"    :parameters ({_typed(parts.parameters)})", "    :precondition (and"]
+    lines += [f"      {p}" for p in parts.preconditions]
     lines += ["    )", "    :effect (and"]
-    lines += [f"      {e}" for e in eff]
+    lines += [f"      {e}" for e in parts.effects]
     lines += ["    )", "  )"]
     return "\n".join(lines)
 
 
+def _type_lines(variant: Variant) -> list[str]:
+    by_parent: dict[str, list[str]] = {}
+    for name, parent in types(variant):
+        by_parent.setdefault(parent, []).append(name)
+    return [" ".join(names) + ("" if parent == "object" else f" - {parent}") for parent, names in by_parent.items()]
+
+
 def domain_text(actions: tuple[LiftedAction, ...], variant: Variant) -> str:
-    robot = "?r - robot " if not variant.countable else ""
-    coords = "?x - xcoord ?y - ycoord ?z - zcoord"
-    types = "xcoord ycoord zcoord - coord\n    angle"
-    types += "\n    robot" if not variant.countable else "\n    countable"
-    outside = "(is_outside ?r - robot)" if not variant.countable else "(is_outside ?c - countable)\n    (robot_less ?c1 ?c2 - countable)"
-    header = f"""; inchworm domain, variant {variant.name}: {len(actions)} lifted actions
-(define (domain inchworm-{variant.name})
-  (:requirements {REQUIREMENTS})
-  (:types
-    {types}
-  )
-  (:constants {' '.join(angle_names(variant))} - angle)
-  (:predicates
-    (at_robot {robot}{coords} ?a - angle)
-    (dyn_at {coords})
-    (obstacle_at {coords})
-    (supported {coords})
-    {outside}
-    (at_aperture {coords} ?a - angle)
-    (plus_one ?c1 ?c2 - coord)
-  )
-"""
-    return header + "\n".join(action_text(a, variant) for a in actions) + "\n)\n"
+    lines = [f"; inchworm domain, variant {variant.name}: {len(actions)} lifted actions",
+             f"(define (domain inchworm-{variant.name})",
+             f"  (:requirements {' '.join(REQUIREMENTS)})",
+             "  (:types"]
+    lines += [f"    {t}" for t in _type_lines(variant)]
+    lines += ["  )", f"  (:constants {' '.join(angle_names(variant))} - angle)", "  (:predicates"]
+    lines += [f"    ({name} {_typed(params)})" for name, params in predicates(variant)]
+    lines += ["  )"]
+    return "\n".join(lines) + "\n" + "\n".join(action_text(a, variant) for a in actions) + "\n)\n"
 
 
-def _cell_args(cell: Cell) -> str:
-    return " ".join(coord_name(i, cell[i]) for i in range(3))
+def _cell_args(cell: Cell) -> tuple[str, ...]:
+    return tuple(coord_name(i, cell[i]) for i in range(3))
 
 
-def _goal_pose(pose: Pose, variant: Variant) -> str:
+def robot_names(state: State) -> list[str]:
+    """Every robot's name in the agent variants, on the lattice or outside."""
+    return sorted({r.name for r in state.robots} | set(state.outside))
+
+
+def _goal_pose(pose: Pose, variant: Variant, robots: list[str]) -> AnyOf:
     """A goal pose holds whichever end a robot's connector 1 is at (and whoever it is)."""
-    facts = []
-    for cell, angle in pose_reps(pose, variant):
-        if variant.countable:
-            facts.append(f"(at_robot {_cell_args(cell)} {angle})")
-        else:
-            facts.append(f"(exists (?r - robot) (at_robot ?r {_cell_args(cell)} {angle}))")
-    return facts[0] if len(facts) == 1 else "(or " + " ".join(facts) + ")"
+    if variant.countable:
+        return AnyOf(tuple(Atom("at_robot", _cell_args(c) + (a,)) for c, a in pose_reps(pose, variant)))
+    return AnyOf(tuple(Atom("at_robot", (r,) + _cell_args(c) + (a,)) for r in robots for c, a in pose_reps(pose, variant)))
 
 
-def goal_conditions(problem: Problem, variant: Variant) -> list[str]:
+def goal_conditions(problem: Problem, variant: Variant, state: State | None = None) -> list[Condition]:
     goal = problem.goal
-    conditions: list[str] = []
+    state = initial_state(problem) if state is None else state
+    conditions: list[Condition] = []
     if goal.reach is not None:
-        options = [f"(dyn_at {_cell_args(c)})" for c in problem.reach_cells()]
-        conditions.append("(or " + " ".join(options) + ")" if options else "(or)")
-    conditions += [f"(dyn_at {_cell_args(c)})" for c in goal.occupied]
-    conditions += [_goal_pose(p, variant) for p in goal.poses]
+        conditions.append(AnyOf(tuple(Atom("dyn_at", _cell_args(c)) for c in problem.reach_cells())))
+    conditions += [Atom("dyn_at", _cell_args(c)) for c in goal.occupied]
+    conditions += [_goal_pose(p, variant, robot_names(state)) for p in goal.poses]
     return conditions
 
 
-def _robot_fact(robot: Robot, variant: Variant) -> str:
+def _robot_fact(robot: Robot, variant: Variant) -> Atom:
     """at_robot for a simulator robot: canonical origin, or connector 1 and its direction."""
     if variant.canonical:
         pose = robot.pose
@@ -121,55 +194,72 @@ def _robot_fact(robot: Robot, variant: Variant) -> str:
     else:
         cell = robot.cells[0]
         angle = DIRECTED_ANGLES[direction_between(robot.cells[0], robot.cells[1])]
-    who = "" if variant.countable else f"{robot.name} "
-    return f"(at_robot {who}{_cell_args(cell)} {angle})"
+    who = () if variant.countable else (robot.name,)
+    return Atom("at_robot", who + _cell_args(cell) + (angle,))
+
+
+def state_atoms(problem: Problem, state: State, variant: Variant) -> list[Atom]:
+    """The fluent facts of a simulator state, as the PDDL problem's init writes them."""
+    facts: list[Atom] = []
+    if variant.countable:
+        facts.append(Atom("is_outside", (count_name(len(state.outside)),)))
+    else:
+        facts += [Atom("is_outside", (n,)) for n in state.outside]
+    for cell in sorted(problem.anchors):
+        facts += [Atom("dyn_at", _cell_args(cell)), Atom("supported", _cell_args(cell))]
+    for robot in state.robots:
+        facts.append(_robot_fact(robot, variant))
+        facts += [Atom("dyn_at", _cell_args(c)) for c in robot.cells]
+        if robot.structure:
+            facts += [Atom("supported", _cell_args(c)) for c in robot.cells]
+    return facts
 
 
 def state_facts(problem: Problem, state: State, variant: Variant) -> list[str]:
-    """The fluent facts of a simulator state, as the PDDL problem's init writes them."""
-    facts: list[str] = []
+    return [str(a) for a in state_atoms(problem, state, variant)]
+
+
+def objects(problem: Problem, variant: Variant, state: State) -> Typed:
+    X, Y, Z = problem.size
+    result = [(coord_name(i, v), f"{AXES[i]}coord") for i, n in enumerate((X, Y, Z)) for v in range(n)]
     if variant.countable:
-        facts.append(f"(is_outside {count_name(len(state.outside))})")
+        result += [(count_name(k), "countable") for k in range(problem.robots + 1)]
     else:
-        facts += [f"(is_outside {n})" for n in state.outside]
-    for cell in sorted(problem.anchors):
-        facts += [f"(dyn_at {_cell_args(cell)})", f"(supported {_cell_args(cell)})"]
-    for robot in state.robots:
-        facts.append(_robot_fact(robot, variant))
-        facts += [f"(dyn_at {_cell_args(c)})" for c in robot.cells]
-        if robot.structure:
-            facts += [f"(supported {_cell_args(c)})" for c in robot.cells]
-    return facts
+        result += [(name, "robot") for name in robot_names(state)]
+    return tuple(result)
+
+
+def init_atoms(problem: Problem, variant: Variant, state: State) -> list[Atom]:
+    init: list[Atom] = []
+    for i, n in enumerate(problem.size):
+        init += [Atom("plus_one", (coord_name(i, v), coord_name(i, v + 1))) for v in range(n - 1)]
+    if variant.countable:
+        init += [Atom("robot_less", (count_name(k), count_name(k - 1))) for k in range(1, problem.robots + 1)]
+    for aperture in problem.apertures:
+        init.append(Atom("at_aperture", _cell_args(aperture.pose.origin) + (CANONICAL_ANGLES[aperture.pose.axis],)))
+    init += [Atom("obstacle_at", _cell_args(c)) for c in sorted(problem.obstacles)]
+    return init + state_atoms(problem, state, variant)
+
+
+def _object_lines(pairs: Typed) -> list[str]:
+    by_type: dict[str, list[str]] = {}
+    for name, kind in pairs:
+        by_type.setdefault(kind, []).append(name)
+    return [" ".join(names) + f" - {kind}" for kind, names in by_type.items()]
 
 
 def problem_text(problem: Problem, variant: Variant, state: State | None = None) -> str:
     """The PDDL problem; its init is the problem's initial state, or ``state`` when given."""
     state = initial_state(problem) if state is None else state
-    X, Y, Z = problem.size
-    objects = [" ".join(coord_name(i, v) for v in range(n)) + f" - {AXES[i]}coord" for i, n in enumerate((X, Y, Z))]
-    init: list[str] = []
-    for i, n in enumerate((X, Y, Z)):
-        init += [f"(plus_one {coord_name(i, v)} {coord_name(i, v + 1)})" for v in range(n - 1)]
-    if variant.countable:
-        objects.append(" ".join(count_name(k) for k in range(problem.robots + 1)) + " - countable")
-        init += [f"(robot_less {count_name(k)} {count_name(k - 1)})" for k in range(1, problem.robots + 1)]
-    else:
-        names = sorted({r.name for r in state.robots} | set(state.outside))
-        if names:
-            objects.append(" ".join(names) + " - robot")
-    for aperture in problem.apertures:
-        init.append(f"(at_aperture {_cell_args(aperture.pose.origin)} {CANONICAL_ANGLES[aperture.pose.axis]})")
-    init += [f"(obstacle_at {_cell_args(c)})" for c in sorted(problem.obstacles)]
-    init += state_facts(problem, state, variant)
-    goal = goal_conditions(problem, variant)
     lines = [f"; inchworm problem from {problem.path}, variant {variant.name}",
              f"(define (problem inchworm-{variant.name}-task)",
              f"  (:domain inchworm-{variant.name})",
+             f"  (:requirements {' '.join(REQUIREMENTS)})",
              "  (:objects"]
-    lines += [f"    {o}" for o in objects]
+    lines += [f"    {o}" for o in _object_lines(objects(problem, variant, state))]
     lines += ["  )", "  (:init"]
-    lines += [f"    {f}" for f in init]
+    lines += [f"    {f}" for f in init_atoms(problem, variant, state)]
     lines += ["  )", "  (:goal (and"]
-    lines += [f"    {g}" for g in goal]
+    lines += [f"    {g}" for g in goal_conditions(problem, variant, state)]
     lines += ["  ))", ")"]
     return "\n".join(lines) + "\n"
