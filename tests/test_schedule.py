@@ -11,7 +11,7 @@ from itertools import permutations
 import pytest
 from conftest import EXAMPLES, assert_refused, run_cli
 from differential import random_walk
-from test_viewer import REACH10_PLAN, SIZE, colour_pixels
+from test_viewer import REACH10_PLAN, SIZE, colour_pixels, page10, plan10  # noqa: F401 (fixtures)
 
 import inchworm
 from inchworm.compiler.variants import VARIANTS
@@ -207,6 +207,9 @@ def test_bad_schedule_input_is_one_line_with_its_position(reach10_schedule, tmp_
     line = next(n for n, row in enumerate(text.splitlines(), 1) if "(traverse_py x4 y0" in row)
     column = text.splitlines()[line - 1].index("(traverse_py") + 1
     assert_refused(run_cli("validate", REACH10, unknown), f"{unknown}:{line}:{column}", "unknown action 'traverse_pq'")
+    line = next(n for n, row in enumerate(text.splitlines(), 1) if '"variant"' in row)
+    assert_refused(run_cli("validate", REACH10, out, "--variant", "ncanco"), f"{out}:{line}:15",
+                   "the schedule is for variant 'caco', not ncanco: pass --variant caco")
 
 
 def test_csv_and_stdout(tmp_path):
@@ -230,16 +233,12 @@ def test_plan_writes_the_schedule_after_the_simulator_accepts_the_plan(tmp_path)
         list(enumerate(plan, 1))
 
 
-def test_viewer_animates_by_time_step_with_the_makespan_in_the_label(reach10_schedule, tmp_path):
+def test_viewer_animates_by_time_step_with_the_makespan_in_the_label(reach10_schedule, page10, tmp_path):
     """The page of a schedule has one frame per time step; each shows the plan's state after that time step."""
     out, _ = reach10_schedule
-    plan = tmp_path / "plan.txt"
-    plan.write_text(REACH10_PLAN)
-    pages = {}
-    for name, source in (("schedule", out), ("plan", plan)):
-        pages[name] = tmp_path / f"{name}.html"
-        done = run_cli("view", REACH10, "--plan", source, "--html", pages[name], "--no-serve", timeout=120)
-        assert done.returncode == 0, done.stderr
+    pages = {"schedule": tmp_path / "schedule.html", "plan": page10}
+    done = run_cli("view", REACH10, "--plan", out, "--html", pages["schedule"], "--no-serve", timeout=120)
+    assert done.returncode == 0, done.stderr
     data = json.loads(out.read_text())
     makespan = data["makespan"]
     joint = next(t["time"] for t in data["time_steps"] if len(t["actions"]) == 2)

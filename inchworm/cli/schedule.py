@@ -57,7 +57,7 @@ def cmd_schedule(args: argparse.Namespace) -> int:
 
 def validate_schedule_file(task: Task, path: str | Path) -> int:
     """``validate`` given a schedule: every interleaving of each time step valid, the goal reached."""
-    file = read_schedule(path, task.reader())
+    file = read_schedule(path, task.reader(), task.variant.name)
     schedule, checked = validate_schedule(task.problem, file, task.variant.name)
     if not checked.ok:
         raise PlanRejected(checked.as_replay(), [], str(path))

@@ -384,8 +384,11 @@ def _locate(text: str, path: str, keys: Sequence[str | int]) -> Position:
     return node.pos
 
 
-def read_schedule(path: Path | str, reader: StepReader) -> ScheduleFile:
-    """Read a schedule file's time steps into simulator steps; bad input raises ``InputError``."""
+def read_schedule(path: Path | str, reader: StepReader, variant: str | None = None) -> ScheduleFile:
+    """Read a schedule file's time steps into simulator steps; bad input raises ``InputError``.
+
+    ``variant``: the one the reader reads, refused when the file says it was made for another.
+    """
     path = str(path)
     text = read_text(path, "schedule")
     try:
@@ -402,6 +405,9 @@ def read_schedule(path: Path | str, reader: StepReader) -> ScheduleFile:
         raise fail([], "a schedule is a JSON object with a list 'time_steps' (see docs/schedules.md)")
     if data.get("format", FORMAT) != FORMAT:
         raise fail(["format"], f"unknown schedule format '{data['format']}' (expected '{FORMAT}')")
+    if variant is not None and data.get("variant", variant) != variant:
+        raise fail(["variant"], f"the schedule is for variant '{data['variant']}', not {variant}: "
+                                f"pass --variant {data['variant']}")
     layers, numbers, claims = [], [], []
     count = 0
     for t, item in enumerate(data["time_steps"]):
