@@ -71,7 +71,8 @@ def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[
 
 def _schedule_states(task: Task, path: str | Path) -> tuple[list[State], list[str], str]:
     """One state per time step of a schedule file, checked as ``validate`` checks it."""
-    schedule, checked = validate_schedule(task.problem, read_schedule(path, task.reader(), task.variant.name), task.variant.name)
+    file = read_schedule(path, task.reader(), task.variant.name)
+    schedule, checked = validate_schedule(task.problem, file, task.variant.name)
     if not checked.ok:
         raise PlanRejected(checked.as_replay(), [], str(path))
     labels = []
