@@ -1,0 +1,132 @@
+"""Property-based fuzzing (issue 13): problems, packs, expressions, plans and options never end in an
+internal error, a hang or a multi-line message, and ``validate`` agrees with unified-planning.
+
+Derandomised and bounded (about a minute in all); ``benchmarks/fuzz.py`` runs the large random fuzz.
+"""
+
+from __future__ import annotations
+
+import random
+import textwrap
+from functools import lru_cache
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from conftest import EXAMPLES
+from differential import random_walk
+from fuzzing import (expression, option_values, options, pack_texts, plan_bytes, problem_texts, run_command,
+                     time_bound, write)
+from inchworm.dsl.expressions import parse
+from inchworm.errors import InputError, Position
+from inchworm.simulator import initial_state
+
+BOUNDED = settings(deadline=None, derandomize=True, database=None, suppress_health_check=list(HealthCheck))
+
+
+@settings(BOUNDED, max_examples=150)
+@given(text=problem_texts(), format_=st.sampled_from(["pddl", "pddl", "fdr"]))
+def test_problem_files(text, format_, tmp_path):
+    problem = write(tmp_path / "problem.yaml", text)
+    run_command("problem", ["compile", problem, "--format", format_, "-o", tmp_path / "out"], allowed=(0, 2))
+
+
+@settings(BOUNDED, max_examples=150)
+@given(text=pack_texts())
+def test_packs(text, tmp_path):
+    pack = write(tmp_path / "spec.yaml", text)
+    run_command("pack", ["actions", "list", "--actions", "paper", pack], allowed=(0, 2))
+
+
+@settings(BOUNDED, max_examples=400)
+@given(text=expression, rule=st.sampled_from(["offset", "cells", "direction", "world_axis"]))
+def test_expressions(text, rule):
+    with time_bound(10):
+        try:
+            parse(text, rule, Position("spec.yaml", 3, 15))
+        except InputError as error:
+            assert "\n" not in str(error) and str(error).startswith("spec.yaml:")
+
+
+@lru_cache(maxsize=1)
+def _reach6_labels() -> list[str]:
+    from inchworm import load
+
+    task = load(EXAMPLES / "reach6.yaml")
+    rng = random.Random(13)
+    labels: list[str] = []
+    for _ in range(6):
+        labels += [step.label for step, _ in random_walk(task.problem, task.specs, initial_state(task.problem), 8, rng)]
+    return sorted(set(labels))
+
+
+@settings(BOUNDED, max_examples=100)
+@given(data=st.data())
+def test_plan_files(data, tmp_path):
+    plan = write(tmp_path / "plan.txt", data.draw(plan_bytes(_reach6_labels())))
+    run_command("plan", ["validate", EXAMPLES / "reach6.yaml", plan], allowed=(0, 2, 4))
+
+
+@settings(BOUNDED, max_examples=150)
+@given(option=options, value=option_values)
+def test_options(option, value, tmp_path):
+    missing = tmp_path / "missing.yaml"  # a valid option gets as far as reading the problem
+    code, message = run_command("option", ["plan", missing, option, value, "-q"], allowed=(2,))
+    assert message.startswith((f"{missing}:1:1: cannot read", "inchworm plan: error: argument")), message
+
+
+AGREEMENT = """
+    grid: [6, 5, 4]
+    robots: 3
+    apertures: [{at: [0, 0, 1], axis: x}]
+    structure: [{at: [0, 1, 0], axis: x}]
+    goal: {occupied: [[2, 0, 1]]}
+"""  # the first insertion reaches the goal, later moves may leave it: valid and invalid plans alike
+
+
+@lru_cache(maxsize=4)
+def _agreement_task(variant: str, workdir: Path):
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import get_environment
+
+    from inchworm import load
+
+    get_environment().credits_stream = None
+    problem = workdir / "agreement.yaml"
+    problem.write_text(textwrap.dedent(AGREEMENT))
+    task = load(problem, variant=variant)
+    domain_file, problem_file = task.write_pddl(workdir / variant)
+    reader = PDDLReader()
+    return task, reader, reader.parse_problem(str(domain_file), str(problem_file))
+
+
+@pytest.fixture(scope="module")
+def agreement_dir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("agreement")
+
+
+@settings(BOUNDED, max_examples=30)
+@given(variant=st.sampled_from(["caco", "ncanco"]),
+       seed=st.integers(0, 2**32), length=st.integers(0, 6), corruption=st.sampled_from(["none", "drop", "swap", "other"]))
+def test_validate_agrees_with_unified_planning(variant, seed, length, corruption, agreement_dir):
+    from unified_planning.engines.plan_validator import SequentialPlanValidator
+
+    task, reader, up_problem = _agreement_task(variant, agreement_dir)
+    rng = random.Random(seed)
+    walk = [step.label for step, _ in random_walk(task.problem, task.specs, initial_state(task.problem), length, rng,
+                                                  task.variant)]
+    pool = [step.label for step, _ in random_walk(task.problem, task.specs, initial_state(task.problem), 6,
+                                                  random.Random(seed + 1), task.variant)]
+    if walk and corruption == "drop":
+        del walk[rng.randrange(len(walk))]
+    elif len(walk) > 1 and corruption == "swap":
+        i, j = rng.sample(range(len(walk)), 2)
+        walk[i], walk[j] = walk[j], walk[i]
+    elif walk and pool and corruption == "other":
+        walk[rng.randrange(len(walk))] = rng.choice(pool)
+    ours = task.validate(walk).ok
+    plan = reader.parse_plan_string(up_problem, "\n".join(walk) + "\n")
+    theirs = SequentialPlanValidator().validate(up_problem, plan).status.name == "VALID"
+    assert ours == theirs, (walk, ours, theirs)
