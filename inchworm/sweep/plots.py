@@ -94,16 +94,19 @@ def figure5(rows: list[dict], outdir: Path, title: str) -> list[Path]:
                 values = [share(by_key.get((config, cell, variant), []), outcomes) for cell in cells]
                 present = [bool(by_key.get((config, cell, variant))) for cell in cells]
                 xs = [i + (k - (len(variants) - 1) / 2) * width for i in range(len(cells))]
-                axis.bar([x for x, p in zip(xs, present) if p], [v for v, p in zip(values, present) if p],
-                         width, label=variant)
+                shown = [(x, v) for x, v, p in zip(xs, values, present) if p]
+                axis.bar([x for x, _ in shown], [v for _, v in shown], width, label=variant)
+                for x, v in shown:
+                    if v == 0:  # a run with no success, told apart from a cell not run
+                        axis.text(x, 1, "0", ha="center", va="bottom", fontsize=7)
             axis.set_xticks(range(len(cells)), [_cell_label(c, goals) for c in cells], fontsize=8)
             axis.set_ylim(0, 105)
             axis.set_title(f"{panel}: {_config_label(config, varying)}", fontsize=10)
             axis.grid(axis="y", alpha=0.3)
         axes[0][0].set_ylabel(ylabel)
-        axes[0][0].legend(fontsize=8)
+        figure.legend(*axes[0][0].get_legend_handles_labels(), loc="lower center", ncol=len(variants), fontsize=8)
         figure.suptitle(title, fontsize=10)
-        figure.tight_layout()
+        figure.tight_layout(rect=(0, 0.07, 1, 1))
         written.append(_save(figure, outdir / name))
         plt.close(figure)
     return written

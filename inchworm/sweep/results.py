@@ -39,11 +39,16 @@ def _cut_torn_tail(path: Path) -> None:
             handle.truncate(data.rfind(b"\n") + 1)
 
 
-def prepare(path: Path) -> set[str]:
-    """Create the file with its header, or check the one there; the ids already finished."""
+def start(path: Path) -> None:
+    """The file with its header, when there is none yet."""
     path.parent.mkdir(parents=True, exist_ok=True)
     if not path.exists() or path.stat().st_size == 0:
         _append(path, ",".join(COLUMNS) + "\n")
+
+
+def finished(path: Path) -> set[str]:
+    """The ids already recorded, after checking the header and cutting a torn last line."""
+    if not path.exists() or path.stat().st_size == 0:
         return set()
     _cut_torn_tail(path)
     with open(path, newline="", encoding="utf-8") as handle:

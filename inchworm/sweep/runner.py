@@ -18,7 +18,7 @@ from inchworm.files import write_atomic
 from inchworm.sweep.instances import instances, write_instances
 from inchworm.sweep.jobs import Job, jobs
 from inchworm.sweep.plots import write_figures
-from inchworm.sweep.results import append_row, make_row, plan_path, prepare, read_rows
+from inchworm.sweep.results import append_row, finished, make_row, plan_path, read_rows, start
 from inchworm.sweep.spec import Sweep, load_sweep
 from inchworm.sweep.worker import run_job
 
@@ -98,10 +98,9 @@ def run_sweep(path: Path | str, outdir: Path | str, scheduler: str | None = None
     sweep = load_sweep(path)
     outdir = Path(outdir)
     items = instances(sweep)
-    write_instances(items, outdir)
     everything = jobs(sweep, items)
     results = outdir / "results.csv"
-    done = prepare(results)
+    done = finished(results)
     todo = [job for job in everything if job.id not in done]
     where = scheduler or f"a local cluster of {workers} worker{'s' * (workers != 1)}"
     print(f"{sweep.name}: {len(everything)} jobs, {len(everything) - len(todo)} already in {results}, "
@@ -109,11 +108,15 @@ def run_sweep(path: Path | str, outdir: Path | str, scheduler: str | None = None
     ran, interrupted = 0, False
     if todo:
         try:
-            with dask_client(scheduler, workers) as client:
+            with dask_client(scheduler, workers) as client:  # connected before anything is written
+                write_instances(items, outdir)
+                start(results)
                 ran = _run(client, todo, outdir, results, progress)
         except KeyboardInterrupt:
             interrupted = True
-            ran = len(prepare(results)) - len(done)
+            ran = len(finished(results)) - len(done)
+    write_instances(items, outdir)
+    start(results)
     rows = [r for r in read_rows(results) if r["id"] in {job.id for job in everything}]
     written = write_figures(rows, outdir, f"{sweep.name} ({len(rows)} of {len(everything)} jobs)")
     return SweepReport(sweep, len(everything), len(everything) - len(todo), ran, interrupted,
