@@ -31,9 +31,10 @@ def escape(text: str) -> str:
 def quote(value: object, limit: int = QUOTE_LIMIT) -> str:
     """A value for a message: in quotes, escaped, cut to ``limit`` characters with its full length."""
     text = value if isinstance(value, str) else str(value)
+    mark = '"' if "'" in text[:limit] and '"' not in text[:limit] else "'"
     if len(text) > limit:
-        return f"'{escape(text[:limit])}...' ({len(text):,} characters)"
-    return f"'{escape(text)}'"
+        return f"{mark}{escape(text[:limit])}...{mark} ({len(text):,} characters)"
+    return f"{mark}{escape(text)}{mark}"
 
 
 def one_line(message: str, limit: int = MESSAGE_LIMIT) -> str:
