@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from inchworm.compiler.naming import name_steps
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
-from inchworm.planner.assembly.search import search, stderr_report
+from inchworm.planner.assembly.order import search, stderr_report
 from inchworm.planner.assembly.transit import Moves
 
 if TYPE_CHECKING:
@@ -31,7 +31,7 @@ def plan_assembly(task: Task, options: PlanOptions) -> Found:
         task.write_pddl(options.workdir)
     problem = task.problem
     moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
-    outcome = search(problem, moves, goals_of(problem), deadline, stderr_report if options.progress else None)
+    outcome = search(problem, moves, goals_of(problem, moves), deadline, stderr_report if options.progress else None)
     steps = name_steps(task.actions, task.variant, problem, outcome.actions)
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",

@@ -12,13 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of, sub
+from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
+from inchworm.planner.assembly.transit import Moves
 
 FAR = np.iinfo(np.int32).max // 4
 BLOCK = 4  # occupied cells are grouped by blocks of this many points a side, one field each
 POSE_WEIGHT = 1.0  # robots a pose part needs
 CELL_WEIGHT = 1.0 / ROBOT_LENGTH  # a robot covers up to four goal cells
+CHAIN_BUDGET = 60_000  # poses the scaffold search behind the goal may label
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,7 @@ class Part:
 class Group:
     parts: tuple[int, ...]  # indices into Goals.parts
     field: np.ndarray  # int32 distances over the grid, FAR where unreachable
+    floor: int  # the lowest z of its parts' cells
 
 
 @dataclass(frozen=True)
@@ -46,10 +50,17 @@ class Goals:
     parts: tuple[Part, ...]
     groups: tuple[Group, ...]
     group_of: tuple[int, ...]  # the group of each part
+    chains: Chains | None  # scaffold lengths to the pose and cell parts; None without such parts
 
     def distance(self, group: int, cells: tuple[Cell, ...] | list[Cell]) -> int:
         field = self.groups[group].field
         return min((int(field[c]) for c in cells), default=FAR)
+
+
+def _sources(problem: Problem, moves: Moves, part: Part) -> frozenset[Cell]:
+    if part.pose is None:
+        return part.cells
+    return achiever_cells(problem, moves, part.pose) or part.cells
 
 
 def distance_field(problem: Problem, sources: frozenset[Cell]) -> np.ndarray:
@@ -78,6 +89,23 @@ def distance_field(problem: Problem, sources: frozenset[Cell]) -> np.ndarray:
     return dist.reshape(shape)[1:-1, 1:-1, 1:-1].copy()
 
 
+def achiever_cells(problem: Problem, moves: Moves, pose: Pose) -> frozenset[Cell]:
+    """Where a rider must lie to place a robot at ``pose``: the movers' cells of the placements that make it.
+
+    Only placements whose cells all lie in the grid clear of obstacles count; empty when none does.
+    """
+    blocked = problem.obstacles | problem.anchors
+    cells: set[Cell] = set()
+    for schema in moves.placements[pose.axis]:
+        placed = pose_of(schema.after).origin
+        action = GroundAction(schema, sub(pose.origin, placed))
+        body = action.before + action.free + action.after
+        if all(problem.inside(c) and c not in blocked for c in body) and \
+                all(problem.inside(c) and c not in problem.obstacles for c in action.supported + action.occupied):
+            cells.update(action.before)
+    return frozenset(cells)
+
+
 def goal_parts(problem: Problem) -> tuple[Part, ...]:
     goal = problem.goal
     parts: list[Part] = []
@@ -88,8 +116,11 @@ def goal_parts(problem: Problem) -> tuple[Part, ...]:
     return tuple(parts)
 
 
-def goals_of(problem: Problem) -> Goals:
-    """The goal's parts and their fields: reach and each pose alone, occupied cells by blocks."""
+def goals_of(problem: Problem, moves: Moves) -> Goals:
+    """The goal's parts and their fields: reach and each pose alone, occupied cells by blocks.
+
+    A pose's field leads to where its placing riders lie (its own cells when no placement makes it).
+    """
     parts = goal_parts(problem)
     keys: dict[tuple, list[int]] = {}
     for index, part in enumerate(parts):
@@ -102,8 +133,131 @@ def goals_of(problem: Problem) -> Goals:
     groups: list[Group] = []
     group_of = [0] * len(parts)
     for members in keys.values():
-        cells = frozenset().union(*(parts[i].cells for i in members))
+        cells = frozenset().union(*(_sources(problem, moves, parts[i]) for i in members))
         for i in members:
             group_of[i] = len(groups)
-        groups.append(Group(tuple(members), distance_field(problem, cells)))
-    return Goals(parts, tuple(groups), tuple(group_of))
+        floor = min(c[2] for i in members for c in parts[i].cells) if cells else 0
+        groups.append(Group(tuple(members), distance_field(problem, cells), floor))
+    built = [p for p in parts if p.weight]
+    return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, tuple(built)) if built else None)
+
+
+def _covering(cells: tuple[Cell, ...]) -> list[Pose]:
+    """The robot poses whose four connectors include every one of ``cells``."""
+    first = cells[0]
+    found = []
+    for axis in range(3):
+        for k in range(ROBOT_LENGTH):
+            origin = list(first)
+            origin[axis] -= k
+            pose = Pose((origin[0], origin[1], origin[2]), axis)
+            if set(cells) <= set(pose.cells()):
+                found.append(pose)
+    return found
+
+
+@dataclass(frozen=True)
+class _Carrying:
+    """One placement seen from the robot it places: offsets from that robot's origin."""
+
+    body: np.ndarray  # (n, 3) the rider's, swept and final cells: in the grid, no obstacle, no rail
+    gripped: np.ndarray  # (m, 3) the cells gripped as supported
+
+    def carriers(self, rail_bits: int) -> list[Pose]:
+        """The robots (origins relative) holding every gripped cell the rails do not (bit k: cell k is rail)."""
+        cells = tuple(tuple(int(v) for v in c) for k, c in enumerate(self.gripped) if not rail_bits >> k & 1)
+        body = {tuple(int(v) for v in c) for c in self.body}
+        return [q for q in _covering(cells) if body.isdisjoint(q.cells())] if cells else []
+
+
+def _carrying(moves: Moves, axis: int) -> list[_Carrying]:
+    found = []
+    for schema in moves.placements[axis]:
+        action = GroundAction(schema, sub((0, 0, 0), pose_of(schema.after).origin))
+        found.append(_Carrying(np.array(action.before + action.free + action.after, dtype=np.int64).reshape(-1, 3),
+                               np.array(action.supported, dtype=np.int64).reshape(-1, 3)))
+    return found
+
+
+@dataclass(frozen=True)
+class Chains:
+    """Scaffold lengths: how many robots, placed each from the last, lead from a pose to a goal part."""
+
+    length: dict[Pose | None, int]  # None stands for the rails
+    horizon: int  # lengths beyond this were not explored
+
+    def gap(self, poses) -> int:
+        return min((self.length[p] for p in poses if p in self.length), default=self.horizon + 1)
+
+
+def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: int = CHAIN_BUDGET) -> Chains:
+    """Breadth-first backwards from the robots that could carry a goal part's placement.
+
+    A robot X carries a placement of Y when one of Y's placements grips only cells of X (or
+    of the rails) as supported, and its rider, swept and final cells lie in the grid clear
+    of obstacles and rails: a relaxation (supports may span two robots, and robots may
+    overlap along the chain) that only guides the search. Vectorised over each layer.
+    """
+    targets: dict[Pose, None] = {}
+    for part in parts:
+        if part.pose is not None:
+            targets[part.pose] = None
+        elif part.weight:
+            targets.update(dict.fromkeys(_covering(tuple(part.cells))))
+    templates = [_carrying(moves, axis) for axis in range(3)]
+    reach = max([int(np.abs(np.concatenate([t.body, t.gripped])).max(initial=0)) for ts in templates for t in ts]
+                + [0]) + 2 * ROBOT_LENGTH
+    size = np.array(problem.size)
+    shape = tuple(int(v) for v in size + 2 * reach)
+    open_ = np.zeros(shape, dtype=bool)
+    open_[tuple(slice(reach, reach + n) for n in problem.size)] = True
+    rails = np.zeros(shape, dtype=bool)
+    for cells, mask in ((problem.obstacles, open_), (problem.anchors, rails)):
+        if cells:
+            index = np.array(sorted(cells), dtype=np.int64) + reach
+            mask[index[:, 0], index[:, 1], index[:, 2]] = mask is rails
+    body_ok = open_ & ~rails
+    grip_ok = open_ | rails
+    seen = np.zeros((3,) + tuple(problem.size), dtype=np.int32) - 1
+    length: dict[Pose | None, int] = {}
+    fit = lambda mask, cells: mask[cells[..., 0], cells[..., 1], cells[..., 2]]  # noqa: E731
+
+    def carriers_of(origins: np.ndarray, axis: int, depth: int) -> np.ndarray:
+        """The new carriers (origin, axis) of the poses at ``origins`` along ``axis``, labelled ``depth``."""
+        new = []
+        padded = origins + reach
+        for t in templates[axis]:
+            ok = fit(body_ok, padded[:, None, :] + t.body[None]).all(axis=1)
+            ok &= fit(grip_ok, padded[:, None, :] + t.gripped[None]).all(axis=1)
+            if not ok.any():
+                continue
+            bits = (fit(rails, padded[ok][:, None, :] + t.gripped[None]) * (1 << np.arange(len(t.gripped)))).sum(axis=1)
+            for rail_bits in np.unique(bits):
+                base = padded[ok][bits == rail_bits]
+                if rail_bits == (1 << len(t.gripped)) - 1 and None not in length:
+                    length[None] = depth
+                for carrier in t.carriers(int(rail_bits)):
+                    cells = base[:, None, :] + np.array(carrier.cells(), dtype=np.int64)[None]
+                    good = fit(body_ok, cells).all(axis=1)
+                    if good.any():
+                        new.append(np.column_stack([base[good] + np.array(carrier.origin) - reach,
+                                                    np.full(int(good.sum()), carrier.axis)]))
+        if not new:
+            return np.zeros((0, 4), dtype=np.int64)
+        found = np.unique(np.concatenate(new), axis=0)
+        fresh = seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] < 0
+        found = found[fresh]
+        seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] = depth
+        return found
+
+    layer = np.array([list(p.origin) + [p.axis] for p in targets if problem.inside(p.origin)],
+                     dtype=np.int64).reshape(-1, 4)
+    depth, labelled = 0, 0
+    while len(layer) and labelled < budget:
+        found = [carriers_of(layer[layer[:, 3] == a, :3], a, depth) for a in range(3)]
+        layer = np.concatenate(found)
+        labelled += len(layer)
+        depth += 1
+    for a, x, y, z in np.argwhere(seen >= 0):
+        length[Pose((int(x), int(y), int(z)), int(a))] = int(seen[a, x, y, z])
+    return Chains(length, depth if len(layer) else FAR)

@@ -14,18 +14,23 @@ import itertools
 import math
 import sys
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections import ChainMap
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
 
 from inchworm.errors import LimitError, NoPlanError
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, neighbours, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
-from inchworm.planner.assembly.transit import Moves, placements, shortest_paths
+from inchworm.planner.assembly.transit import Moves, Paths, newly_reachable, placements, shortest_paths
 from inchworm.simulator import Robot, State, goal_reached, initial_state
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
+SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
+OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,8 +41,9 @@ class Build:
     key: frozenset[tuple[Pose, bool]]
     steps: int  # plan steps so far
     delivered: int
-    distances: tuple[int, ...]  # per goal group: the nearest connector's distance
+    distances: tuple[int, ...]  # per goal group: from the nearest cell a transit robot can reach
     missing: frozenset[int]  # goal parts not yet satisfied
+    chain: int  # scaffold robots still to place before a pose or cell part can be (Chains)
     parent: Build | None = field(default=None, repr=False)
     delivery: tuple[GroundAction, ...] = field(default=(), repr=False)
 
@@ -61,10 +67,17 @@ class Outcome:
 
 
 def heuristic(goals: Goals, build: Build) -> float:
-    """Robots still needed, estimated: missing parts by weight, plus the gap to each group in robot lengths."""
+    """Robots still needed, estimated: the missing parts by weight, the scaffold to the nearest of them.
+
+    Gaps are in robot lengths; once there, the goal's own robots carry the next ones, so the
+    other gaps count only a little (they still tell nearer from farther).
+    """
     value = sum(goals.parts[i].weight for i in build.missing)
-    groups = {goals.group_of[i] for i in build.missing}
-    return value + sum(max(0, build.distances[g] - 1) / ROBOT_LENGTH for g in groups)
+    gaps = [max(0, build.distances[g] - 1) / ROBOT_LENGTH for g in {goals.group_of[i] for i in build.missing}]
+    nearest = min(gaps, default=0.0)
+    if goals.chains is not None and any(goals.parts[i].weight for i in build.missing):
+        nearest = max(nearest, build.chain)
+    return value + nearest + OTHER_GAPS * sum(gaps)
 
 
 def robots_needed(goals: Goals, missing: frozenset[int]) -> int:
@@ -75,14 +88,36 @@ def robots_needed(goals: Goals, missing: frozenset[int]) -> int:
     return max(poses, math.ceil(cells / ROBOT_LENGTH), int(reach))
 
 
+def frontier_distances(goals: Goals, poses: Iterable[Pose], known: tuple[int, ...] | None = None) -> tuple[int, ...]:
+    """Per goal group, the distance from the nearest cell of ``poses`` (or ``known``, when nearer)."""
+    cells = np.array([c for pose in poses for c in pose.cells()], dtype=np.int64).reshape(-1, 3)
+    found = []
+    for g, group in enumerate(goals.groups):
+        d = int(group.field[cells[:, 0], cells[:, 1], cells[:, 2]].min()) if len(cells) else FAR
+        found.append(d if known is None else min(d, known[g]))
+    return tuple(found)
+
+
+def ridden_chain(goals: Goals, build: Build, paths: Paths) -> int:
+    """The shortest scaffold from a structure robot that transit robots can get onto (or the rails)."""
+    if goals.chains is None:
+        return 0
+    if not paths.depth:
+        return FAR
+    riding = {c for pose in paths.poses() for c in pose.cells()}
+    ridden = [r.pose for r in build.robots
+              if r.structure and any(n in riding for c in r.cells for n in neighbours(c))]
+    return goals.chains.gap([None] + ridden)
+
+
 def _root(problem: Problem, goals: Goals) -> Build:
     robots = initial_state(problem).robots
-    connectors = [c for r in robots for c in r.cells] + sorted(problem.anchors)
-    distances = tuple(min(goals.distance(g, connectors), FAR) for g in range(len(goals.groups)))
-    cells = set(connectors)
+    cells = {c for r in robots for c in r.cells} | problem.anchors
     poses = {r.pose for r in robots}
     missing = frozenset(i for i, p in enumerate(goals.parts) if not p.satisfied(cells, poses))
-    return Build(robots, frozenset((r.pose, True) for r in robots), 0, 0, distances, missing)
+    far = tuple(FAR for _ in goals.groups)
+    chain = goals.chains.gap([None] + [r.pose for r in robots]) if goals.chains is not None else 0
+    return Build(robots, frozenset((r.pose, True) for r in robots), 0, 0, far, missing, chain)
 
 
 def _blocks_goal(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
@@ -102,28 +137,46 @@ def _parks(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
                else not goals.parts[i].cells.isdisjoint(cells) for i in missing)
 
 
-def _child(goals: Goals, parent: Build, robot: Robot, delivery: tuple[GroundAction, ...]) -> Build:
-    cells = robot.cells
-    distances = tuple(min(d, goals.distance(g, cells)) for g, d in enumerate(parent.distances))
+def _child(goals: Goals, parent: Build, robot: Robot, delivery: tuple[GroundAction, ...],
+           distances: tuple[int, ...], chain: int) -> Build:
     pose = robot.pose
-    missing = frozenset(i for i in parent.missing
-                        if not goals.parts[i].satisfied(frozenset(cells), frozenset((pose,))))
+    cells = frozenset(robot.cells)
+    missing = frozenset(i for i in parent.missing if not goals.parts[i].satisfied(cells, frozenset((pose,))))
     return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)}, parent.steps + len(delivery),
-                 parent.delivered + 1, distances, missing, parent, delivery)
+                 parent.delivered + 1, distances, missing, chain, parent, delivery)
 
 
-def successors(problem: Problem, moves: Moves, goals: Goals, build: Build) -> list[Build]:
+def _estimate(problem: Problem, moves: Moves, goals: Goals, build: Build, paths: Paths,
+              occupancy: dict[Cell, Robot], robot: Robot) -> tuple[tuple[int, ...], int]:
+    """The frontier distances and the scaffold once ``robot`` stands: the parent's, better where it opens
+    new transit poses (a robot nobody can get onto helps nothing).
+
+    FAR when it blocks every aperture (no robot could enter again).
+    """
+    cells = set(robot.cells)
+    if all(not cells.isdisjoint(a.after + a.free) for a in moves.insertions):
+        return tuple(FAR for _ in goals.groups), FAR
+    if not robot.structure:
+        return build.distances, build.chain
+    view = ChainMap(dict.fromkeys(robot.cells, robot), occupancy)
+    opened = newly_reachable(problem, moves, paths, view, robot.cells)
+    if not opened:
+        return build.distances, build.chain
+    chain = build.chain if goals.chains is None else min(build.chain, goals.chains.gap([robot.pose]))
+    return frontier_distances(goals, opened, build.distances), chain
+
+
+def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, paths: Paths) -> list[Build]:
     """Every structure one more delivery makes, the shortest delivery kept for each."""
     occupancy = build.occupancy()
-    paths = shortest_paths(problem, moves, occupancy)
     name = f"d{build.delivered + 1}"
-    best: dict[tuple[Pose, bool], Build] = {}
+    best: dict[tuple[Pose, bool], tuple[Robot, tuple[GroundAction, ...]]] = {}
 
     def offer(robot: Robot, delivery: tuple[GroundAction, ...]) -> None:
         key = (robot.pose, robot.structure)
         known = best.get(key)
-        if known is None or len(delivery) + build.steps < known.steps:
-            best[key] = _child(goals, build, robot, delivery)
+        if known is None or len(delivery) < len(known[1]):
+            best[key] = (robot, delivery)
 
     for pose, action in placements(problem, moves, paths, occupancy):
         placed = pose_of(action.after)
@@ -133,51 +186,139 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build) -> li
     for pose in paths.poses():
         if _parks(goals, build.missing, pose) and not _blocks_goal(goals, build.missing, pose):
             offer(Robot(name, pose.cells(), False), tuple(paths.path(pose)))
-    return list(best.values())
+    return [_child(goals, build, robot, delivery, *_estimate(problem, moves, goals, build, paths, occupancy, robot))
+            for robot, delivery in best.values()]
+
+
+@dataclass
+class Clock:
+    """The search's wall-clock budget and its progress lines."""
+
+    deadline: float | None
+    report: Callable[[str], None] | None
+    start: float = field(default_factory=time.monotonic)
+    explored: int = 0
+    placed: int = 0  # robots in the best structure so far
+    last_report: float = field(default_factory=time.monotonic)
+
+    def tick(self, build: Build) -> None:
+        self.explored += 1
+        now = time.monotonic()
+        if self.deadline is not None and now > self.deadline:
+            raise LimitError(f"assembly: the time limit struck after {self.explored} structures explored "
+                             f"({now - self.start:.1f} s)")
+        if self.report is not None and now - self.last_report >= PROGRESS_EVERY:
+            self.last_report = now
+            self.report(f"assembly: {self.placed} robots placed in the best structure, {self.explored} structures "
+                        f"explored, {now - self.start:.0f} s")
+
+
+def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build) -> tuple[Build, Paths]:
+    """The build with its exact transit paths, frontier distances and scaffold length."""
+    paths = shortest_paths(problem, moves, build.occupancy())
+    return replace(build, distances=frontier_distances(goals, paths.poses()),
+                   chain=ridden_chain(goals, build, paths)), paths
+
+
+Estimate = Callable[[Build], float]
+
+
+def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estimate: Estimate,
+               reached: Callable[[Build], bool], clock: Clock, budget: int | None = None) -> Build | None:
+    """Greedy best-first from ``start`` until a build ``reached`` accepts; None when exhausted or over ``budget``.
+
+    Children are queued under an estimate of their heuristic; a build's transit paths are
+    computed exactly when it is first taken from the queue, and it goes back when the exact
+    value is worse than the estimate.
+    """
+    tie = itertools.count()
+    frontier: list[tuple[float, int, int, Build, Paths | None]] = [(0.0, 0, next(tie), start, None)]
+    seen: dict[frozenset, int] = {start.key: start.steps}
+    expanded = 0
+    while frontier:
+        h, _, _, build, paths = heapq.heappop(frontier)
+        if seen.get(build.key, -1) < build.steps:
+            continue
+        if paths is None:
+            build, paths = evaluated(problem, moves, goals, build)
+            exact = estimate(build)
+            if exact > h + 1e-9:
+                heapq.heappush(frontier, (exact, build.steps, next(tie), build, paths))
+                continue
+        clock.tick(build)
+        clock.placed = max(clock.placed, build.delivered)
+        expanded += 1
+        if (budget is not None and expanded > budget) or build.delivered >= problem.robots:
+            if budget is not None and expanded > budget:
+                return None
+            continue
+        for child in successors(problem, moves, goals, build, paths):
+            if child.delivered + robots_needed(goals, child.missing) > problem.robots:
+                continue
+            if reached(child):
+                return child
+            if seen.get(child.key, math.inf) <= child.steps:
+                continue
+            seen[child.key] = child.steps
+            heapq.heappush(frontier, (estimate(child), child.steps, next(tie), child, None))
+    return None
+
+
+def focused(goals: Goals, group: int) -> Estimate:
+    """The heuristic of one goal group alone: its missing parts and the gap to them."""
+    members = goals.groups[group].parts
+
+    def estimate(build: Build) -> float:
+        missing = [i for i in members if i in build.missing]
+        if not missing:
+            return 0.0
+        return sum(goals.parts[i].weight for i in missing) + max(0, build.distances[group] - 1) / ROBOT_LENGTH
+    return estimate
+
+
+def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock: Clock,
+               bottom_up: bool) -> Build | None:
+    """Goal groups one after another, each by a short focused search; None when one cannot be.
+
+    The next group is the lowest (when ``bottom_up``: structures stand on what is below
+    them), then the nearest to what transit robots can reach.
+    """
+    build = root
+    while build.missing:
+        build, _ = evaluated(problem, moves, goals, build)
+        level = (lambda g: goals.groups[g].floor) if bottom_up else (lambda g: 0)
+        groups = sorted({goals.group_of[i] for i in build.missing}, key=lambda g: (level(g), build.distances[g]))
+        for group in groups:
+            members = goals.groups[group].parts
+            found = best_first(problem, moves, goals, build, focused(goals, group),
+                               lambda b: not any(i in b.missing for i in members), clock, SUBGOAL_BUDGET)
+            if found is not None:
+                build = found
+                break
+        else:
+            return None
+    return build if _done(problem, build) else None
 
 
 def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
            report: Callable[[str], None] | None = None) -> Outcome:
-    """Greedy best-first over builds; raises NoPlanError when every build was tried, LimitError at the deadline."""
-    start = time.monotonic()
+    """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
+    whole goal. Raises NoPlanError when every build was tried, LimitError at the deadline."""
+    clock = Clock(deadline, report)
     root = _root(problem, goals)
     if _done(problem, root):
         return Outcome([], 0, 0)
-    tie = itertools.count()
-    frontier: list[tuple[float, int, int, Build]] = [(heuristic(goals, root), 0, next(tie), root)]
-    seen: dict[frozenset, int] = {root.key: 0}
-    explored = 0
-    best = root
-    last_report = start
-    while frontier:
-        _, _, _, build = heapq.heappop(frontier)
-        if seen.get(build.key, -1) < build.steps:
-            continue
-        explored += 1
-        now = time.monotonic()
-        if deadline is not None and now > deadline:
-            raise LimitError(f"assembly: the time limit struck after {explored} structures explored "
-                             f"({now - start:.1f} s)")
-        if report is not None and now - last_report >= PROGRESS_EVERY:
-            last_report = now
-            report(f"assembly: {best.delivered} placements in the best structure, {explored} structures explored, "
-                   f"{now - start:.0f} s")
-        if build.delivered >= problem.robots:
-            continue
-        for child in successors(problem, moves, goals, build):
-            if child.delivered + robots_needed(goals, child.missing) > problem.robots:
-                continue
-            if not child.missing and _done(problem, child):
-                return Outcome(child.plan(), child.delivered, explored)
-            if seen.get(child.key, math.inf) <= child.steps:
-                continue
-            seen[child.key] = child.steps
-            h = heuristic(goals, child)
-            if h < heuristic(goals, best):
-                best = child
-            heapq.heappush(frontier, (h, child.steps, next(tie), child))
-    raise NoPlanError(f"assembly: no plan that delivers one robot at a time ({explored} structures explored); "
-                      "try --planner fd")
+    found = None
+    if len(goals.groups) > 1:
+        found = serialized(problem, moves, goals, root, clock, True) or \
+            serialized(problem, moves, goals, root, clock, False)
+    if found is None:
+        found = best_first(problem, moves, goals, root, lambda b: heuristic(goals, b),
+                           lambda b: not b.missing and _done(problem, b), clock)
+    if found is None:
+        raise NoPlanError(f"assembly: no plan that delivers one robot at a time ({clock.explored} structures "
+                          "explored); try --planner fd")
+    return Outcome(found.plan(), found.delivered, clock.explored)
 
 
 def _done(problem: Problem, build: Build) -> bool:

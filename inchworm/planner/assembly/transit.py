@@ -9,8 +9,11 @@ sources, so a breadth-first search gives every pose's shortest path from outside
 from __future__ import annotations
 
 from collections import ChainMap, deque
-from collections.abc import Iterator, Mapping
+from collections.abc import Collection, Iterator, Mapping
 from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
 
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction, Schema, ground
@@ -20,6 +23,7 @@ from inchworm.simulator.lattice import local_failure
 
 _WAITING = State((), ("next",))  # what an insertion's check needs: a robot waiting outside
 MOVER = "mover"
+NEW_POSES_HORIZON = 12  # moves explored past a new robot when estimating what it opens
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,9 @@ class Moves:
     insertions: tuple[GroundAction, ...]
     transit: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
     placements: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
+    grip_schemas: tuple[Schema, ...]  # every (transit schema, offset it grips) pair, as three columns
+    grip_offsets: np.ndarray  # (n, 3)
+    grip_axes: np.ndarray  # (n,) the axis of the mover's pose
 
     @staticmethod
     def of(problem: Problem, schemas: tuple[Schema, ...]) -> Moves:
@@ -39,11 +46,29 @@ class Moves:
             if not schema.draws_robot:
                 by_axis.setdefault((schema.becomes_structure, pose_of(schema.before).axis), []).append(schema)
         role = lambda structure: tuple(tuple(by_axis.get((structure, a), ())) for a in range(3))  # noqa: E731
-        return Moves(insertions, role(False), role(True))
+        transit = role(False)
+        grips = [(schema, offset, axis) for axis in range(3) for schema in transit[axis]
+                 for offset in schema.grip_offsets()]
+        return Moves(insertions, transit, role(True), tuple(g[0] for g in grips),
+                     np.array([g[1] for g in grips], dtype=np.int64).reshape(-1, 3),
+                     np.array([g[2] for g in grips], dtype=np.int64))
 
 
 def applies(problem: Problem, action: GroundAction, occupancy: Mapping[Cell, Robot]) -> bool:
     return local_failure(problem, _WAITING, Step(action), occupancy) is None
+
+
+def held(problem: Problem, schema: Schema, origin: Cell, occupancy: Mapping[Cell, Robot]) -> bool:
+    """A quick necessary condition, before ``applies`` decides: every cell gripped as supported is."""
+    ox, oy, oz = origin
+    anchors = problem.anchors
+    for dx, dy, dz in schema.supported:
+        cell = (ox + dx, oy + dy, oz + dz)
+        if cell not in anchors:
+            robot = occupancy.get(cell)
+            if robot is None or not robot.structure:
+                return False
+    return True
 
 
 def carrying(pose: Pose, occupancy: Mapping[Cell, Robot]) -> Mapping[Cell, Robot]:
@@ -58,6 +83,15 @@ class Paths:
 
     parent: dict[Pose, tuple[Pose | None, GroundAction]]  # an insertion's pose has no parent pose
     depth: dict[Pose, int]  # steps from outside, the insertion included
+    size: tuple[int, int, int]
+
+    @cached_property
+    def mask(self) -> np.ndarray:
+        """Reached poses as a flat mask indexed by ``pose_code``."""
+        mask = np.zeros(self.size[0] * self.size[1] * self.size[2] * 3, dtype=bool)
+        if self.depth:
+            mask[pose_codes(self.size, [p.origin for p in self.depth], [p.axis for p in self.depth])] = True
+        return mask
 
     def poses(self) -> Iterator[Pose]:
         """Reachable poses, nearest first."""
@@ -73,6 +107,32 @@ class Paths:
         return actions[::-1]
 
 
+def _explore(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robot], queue: deque[Pose],
+             depth: dict[Pose, int], parent: dict[Pose, tuple[Pose | None, GroundAction]] | None = None,
+             known: Collection[Pose] = (), horizon: int | None = None) -> None:
+    """Breadth-first from ``queue`` over transit moves, recording every pose reached (not in ``known``).
+
+    With a ``horizon``, poses deeper than that are recorded but not explored further.
+    """
+    while queue:
+        pose = queue.popleft()
+        if horizon is not None and depth[pose] > horizon:
+            continue
+        view = carrying(pose, occupancy)
+        for schema in moves.transit[pose.axis]:
+            if not held(problem, schema, pose.origin, occupancy):
+                continue
+            action = GroundAction(schema, pose.origin)
+            if not applies(problem, action, view):
+                continue
+            reached = pose_of(action.after)
+            if reached not in depth and reached not in known:
+                depth[reached] = depth[pose] + 1
+                if parent is not None:
+                    parent[reached] = (pose, action)
+                queue.append(reached)
+
+
 def shortest_paths(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robot]) -> Paths:
     """Breadth-first over the transit graph of the robots in ``occupancy`` (which do not move)."""
     parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
@@ -85,18 +145,47 @@ def shortest_paths(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robo
         if pose not in depth:
             parent[pose], depth[pose] = (None, action), 1
             queue.append(pose)
-    while queue:
-        pose = queue.popleft()
-        view = carrying(pose, occupancy)
-        for schema in moves.transit[pose.axis]:
-            action = GroundAction(schema, pose.origin)
-            if not applies(problem, action, view):
-                continue
+    _explore(problem, moves, occupancy, queue, depth, parent)
+    return Paths(parent, depth, problem.size)
+
+
+def pose_codes(size: tuple[int, int, int], origins, axes) -> np.ndarray:
+    """One integer per pose: its origin's flat index in the grid, times three, plus its axis."""
+    origins = np.asarray(origins, dtype=np.int64).reshape(-1, 3)
+    return np.ravel_multi_index(tuple(origins.T), size) * 3 + np.asarray(axes, dtype=np.int64)
+
+
+def newly_reachable(problem: Problem, moves: Moves, paths: Paths, occupancy: Mapping[Cell, Robot],
+                    cells: tuple[Cell, ...], horizon: int = NEW_POSES_HORIZON) -> list[Pose]:
+    """The poses a transit robot reaches once a new robot holds ``cells``: moves gripping them, then onward
+    for at most ``horizon`` more moves.
+
+    An estimate for the search's heuristic: poses the new robot blocks are not taken away.
+    """
+    depth: dict[Pose, int] = {}
+    queue: deque[Pose] = deque()
+    count = len(moves.grip_schemas)
+    origins = (np.asarray(cells, dtype=np.int64)[:, None, :] - moves.grip_offsets[None, :, :]).reshape(-1, 3)
+    axes = np.tile(moves.grip_axes, len(cells))
+    which = np.tile(np.arange(count), len(cells))
+    inside = np.all((origins >= 0) & (origins < np.array(problem.size)), axis=1)
+    origins, axes, which = origins[inside], axes[inside], which[inside]
+    hit = np.flatnonzero(paths.mask[pose_codes(problem.size, origins, axes)])
+    tried: set[tuple[int, Cell]] = set()
+    for k in hit:
+        origin = (int(origins[k, 0]), int(origins[k, 1]), int(origins[k, 2]))
+        schema = moves.grip_schemas[which[k]]
+        if (which[k], origin) in tried or not held(problem, schema, origin, occupancy):
+            continue
+        tried.add((which[k], origin))
+        action = GroundAction(schema, origin)
+        if applies(problem, action, carrying(Pose(origin, int(axes[k])), occupancy)):
             reached = pose_of(action.after)
-            if reached not in depth:
-                parent[reached], depth[reached] = (pose, action), depth[pose] + 1
+            if reached not in paths.depth and reached not in depth:
+                depth[reached] = 1
                 queue.append(reached)
-    return Paths(parent, depth)
+    _explore(problem, moves, occupancy, queue, depth, known=paths.depth, horizon=horizon)
+    return list(depth)
 
 
 def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: Mapping[Cell, Robot]
@@ -108,6 +197,8 @@ def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: Mapping[
     for pose in paths.poses():
         view = carrying(pose, occupancy)
         for schema in moves.placements[pose.axis]:
+            if not held(problem, schema, pose.origin, occupancy):
+                continue
             action = GroundAction(schema, pose.origin)
             if applies(problem, action, view):
                 yield pose, action
