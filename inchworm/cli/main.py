@@ -95,7 +95,20 @@ def cmd_stats(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def cmd_packs(args: argparse.Namespace) -> int:
+    from inchworm.dsl.packs import available_packs
+
+    packs = available_packs(tuple(args.actions))
+    name_width = max(len(p.name) for p in packs)
+    origin_width = max(len(p.origin) for p in packs)
+    for pack in packs:
+        print(f"{pack.name:<{name_width}}  {pack.origin:<{origin_width}}  {len(pack.actions):>3} actions  {pack.path}")
+    return ExitCode.OK
+
+
 def cmd_actions(args: argparse.Namespace) -> int:
+    if args.packs:
+        return cmd_packs(args)
     specs = load_actions(tuple(args.actions))
     canonical = lifted_actions(specs, VARIANTS["caco"])
     for spec in specs:
@@ -215,6 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
     actions_commands = actions.add_subparsers(dest="actions_command", required=True)
     listing = actions_commands.add_parser("list")
     listing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    listing.add_argument("--packs", action="store_true",
+                         help="list the packs instead: built-in, plugin (with its distribution) or directory")
     _add_limit(listing)
     listing.set_defaults(run=cmd_actions)
     drawing = actions_commands.add_parser("draw", help="draw actions cell by cell (Markdown)")

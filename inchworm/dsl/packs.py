@@ -1,16 +1,22 @@
-"""Action packs: directories of YAML specs, built in (``inchworm/actions``) or the user's own."""
+"""Action packs: directories of YAML specs, built in (``inchworm/actions``), from plugins, or the user's own.
+
+A plugin is an installed distribution declaring an entry point in the group
+``inchworm.packs``: its name is the pack's name, its value a module whose directory holds
+the YAML specs (docs/authoring.md, "Publish a pack").
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
+from importlib import metadata, resources, util
 from pathlib import Path
 
 from inchworm.dsl.source import load_yaml, mapping, sequence
 from inchworm.dsl.spec import ActionSpec, parse_spec
-from inchworm.errors import InputError, Position
+from inchworm.errors import InputError, Position, quote
 
 DEFAULT_PACKS = ("paper",)
+PLUGIN_GROUP = "inchworm.packs"
 
 
 @dataclass(frozen=True)
@@ -18,6 +24,7 @@ class Pack:
     name: str
     path: Path
     actions: tuple[ActionSpec, ...]
+    origin: str = "directory"  # "built-in", "plugin DIST VERSION", "directory" or "file"
 
 
 def builtin_packs() -> list[str]:
@@ -25,14 +32,43 @@ def builtin_packs() -> list[str]:
     return sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_"))
 
 
-def _resolve(reference: str) -> Path:
+def plugin_packs() -> dict[str, metadata.EntryPoint]:
+    """The packs installed distributions declare, by name (the first of a name wins)."""
+    found: dict[str, metadata.EntryPoint] = {}
+    for entry in metadata.entry_points(group=PLUGIN_GROUP):
+        found.setdefault(entry.name, entry)
+    return found
+
+
+def _plugin_origin(entry: metadata.EntryPoint) -> str:
+    dist = entry.dist
+    return f"plugin {dist.name} {dist.version}" if dist is not None else "plugin"
+
+
+def _plugin_path(entry: metadata.EntryPoint) -> Path:
+    where = Position(entry.name, 1, 1)
+    try:
+        spec = util.find_spec(entry.module)
+    except (ImportError, ValueError) as error:
+        raise InputError(where, f"{_plugin_origin(entry)} names module {quote(entry.module)}, which cannot "
+                                f"be imported: {error}") from None
+    if spec is None or spec.origin is None or not Path(spec.origin).exists():
+        raise InputError(where, f"{_plugin_origin(entry)} names module {quote(entry.module)}, which is not installed")
+    return Path(spec.origin).parent
+
+
+def _resolve(reference: str) -> tuple[Path, str]:
+    """Where a pack's specs are, and where the pack comes from."""
     path = Path(reference)
     if path.exists():
-        return path
+        return path, "directory" if path.is_dir() else "file"
     if reference in builtin_packs():
-        return Path(str(resources.files("inchworm.actions").joinpath(reference)))
-    known = ", ".join(builtin_packs())
-    raise InputError(Position(reference, 1, 1), f"no such action pack (built in: {known}; or give a directory)")
+        return Path(str(resources.files("inchworm.actions").joinpath(reference))), "built-in"
+    plugins = plugin_packs()
+    if reference in plugins:
+        return _plugin_path(plugins[reference]), _plugin_origin(plugins[reference])
+    known = ", ".join(builtin_packs() + sorted(set(plugins) - set(builtin_packs())))
+    raise InputError(Position(reference, 1, 1), f"no such action pack (known: {known}; or give a directory)")
 
 
 def _files(path: Path) -> list[Path]:
@@ -48,11 +84,11 @@ def _files(path: Path) -> list[Path]:
 
 
 def load_pack(reference: str) -> Pack:
-    """A pack from a built-in name, a directory of YAML files, or one YAML file.
+    """A pack from a built-in or plugin name, a directory of YAML files, or one YAML file.
 
     A file holds one action, or a list of them under ``actions:``.
     """
-    path = _resolve(reference)
+    path, origin = _resolve(reference)
     specs: list[ActionSpec] = []
     for file in _files(path):
         root = load_yaml(file)
@@ -61,7 +97,15 @@ def load_pack(reference: str) -> Pack:
             specs.extend(parse_spec(n) for n in sequence(items["actions"], "actions"))
         else:
             specs.append(parse_spec(root))
-    return Pack(path.name if path.is_dir() else path.stem, path, tuple(specs))
+    named = origin not in ("directory", "file")
+    name = reference if named else path.name if path.is_dir() else path.stem
+    return Pack(name, path, tuple(specs), origin)
+
+
+def available_packs(references: tuple[str, ...] | list[str] = ()) -> list[Pack]:
+    """Every built-in and plugin pack, then those ``references`` name that are neither."""
+    names = builtin_packs() + sorted(set(plugin_packs()) - set(builtin_packs()))
+    return [load_pack(r) for r in names + [r for r in references if r not in names]]
 
 
 def load_actions(references: tuple[str, ...] | list[str] = DEFAULT_PACKS) -> tuple[ActionSpec, ...]:
