@@ -26,9 +26,9 @@ import make_terrain  # noqa: E402  (the examples' generator script)
 
 
 def _problem(tmp_path: Path, obstacles: str, grid: str = "[20, 20, 20]", goal: str = "reach: [19, 19, 0]",
-             extra: str = "", aperture: str = "[0, 0, 1]") -> Path:
+             extra: str = "", aperture: str = "[0, 0, 1]", robots: int = 2) -> Path:
     path = tmp_path / "site.yaml"
-    path.write_text(f"grid: {grid}\nrobots: 2\napertures:\n  - {{at: {aperture}, axis: x}}\n"
+    path.write_text(f"grid: {grid}\nrobots: {robots}\napertures:\n  - {{at: {aperture}, axis: x}}\n"
                     f"obstacles:\n{obstacles}\n{extra}goal:\n  {goal}\n")
     return path
 
@@ -161,7 +161,7 @@ def test_mesh_in_metres_is_scaled_and_offset_and_kept_for_the_viewer(tmp_path):
 def test_goal_shape_is_its_surface_points(tmp_path):
     trimesh.creation.box(bounds=[[0, 0, 0], [0.2, 0.2, 0.3]]).export(tmp_path / "tower.stl")
     problem = load_problem(_problem(tmp_path, "  - {cells: [[19, 19, 19]]}",
-                                    goal="occupied: {mesh: tower.stl, scale: 10, offset: [5, 5, 0]}"))
+                                    goal="occupied: {mesh: tower.stl, scale: 10, offset: [5, 5, 0]}", robots=10))
     box = {(x, y, z) for x in range(5, 8) for y in range(5, 8) for z in range(4)}
     assert set(problem.goal.occupied) == box - {(6, 6, 1), (6, 6, 2)}
     assert [s.role for s in problem.terrain.surfaces] == ["goal"]
@@ -283,5 +283,8 @@ def test_the_page_draws_the_terrain_mesh_translucent_over_its_cells(tmp_path):
     assert found["obstacles"]
     assert found["terrain"] == {"00": [faces, palette.TERRAIN.opacity, True, palette.TERRAIN.hex]}
     exported = trimesh.load(mesh, force="mesh", process=False)
+    vertices = load_problem(EXAMPLES / "pipe.yaml").terrain.surfaces[0].vertices
     assert len(exported.faces) == faces  # no plan: only the terrain, in lattice units
-    assert np.allclose(exported.bounds, load_problem(EXAMPLES / "pipe.yaml").terrain.surfaces[0].vertices[[0]].repeat(2, 0), atol=20)
+    assert np.allclose(exported.bounds, [vertices.min(axis=0), vertices.max(axis=0)], atol=1e-5)
+    rgba = [*(round(255 * c) for c in palette.TERRAIN.rgb), round(255 * palette.TERRAIN.opacity)]
+    assert exported.visual.vertex_colors[0].tolist() == rgba
