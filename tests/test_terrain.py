@@ -3,6 +3,7 @@ problem file's forms and their errors, the examples planned, the mesh drawn in t
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import sys
@@ -110,7 +111,7 @@ def test_an_open_sheet_blocks_one_layer_and_hollow_pipes_stay_hollow():
     assert pipe.is_watertight and not grid[8, 8].any() and grid[8, 12].all() and not grid[8, 15].any()
 
 
-def test_voxelising_is_vectorised_over_many_faces():
+def test_a_dense_torus_blocks_its_volume_grown_by_half_a_cell():
     torus = trimesh.creation.torus(major_radius=10, minor_radius=4, major_sections=250, minor_sections=100)
     torus.apply_translation([15, 15, 15])
     assert len(torus.faces) == 50_000
@@ -244,8 +245,14 @@ def test_bad_goal_shapes_are_refused(tmp_path, capsys):
 
 
 def test_the_committed_scans_are_what_the_script_writes():
-    for name, content in make_terrain.outputs().items():
-        assert (EXAMPLES / name).read_bytes() == content, f"examples/{name} differs: run examples/make_terrain.py"
+    """Same pixels and the same solid (triangle order may vary with scipy's convex hulls)."""
+    outputs = make_terrain.outputs()
+    assert np.array_equal(np.asarray(Image.open(EXAMPLES / "ridge.png")),
+                          np.asarray(Image.open(io.BytesIO(outputs["ridge.png"])))), "run examples/make_terrain.py"
+    committed = trimesh.load(EXAMPLES / "pipe.stl")
+    fresh = trimesh.load(io.BytesIO(outputs["pipe.stl"]), file_type="stl")
+    assert len(committed.faces) == len(fresh.faces) and np.allclose(committed.bounds, fresh.bounds, atol=1e-6)
+    assert committed.volume == pytest.approx(fresh.volume, rel=1e-6) and committed.area == pytest.approx(fresh.area, rel=1e-6)
 
 
 @pytest.mark.parametrize("example, packs, cells", [("pipe.yaml", ["paper", "bridge"], 77), ("terrain.yaml", ["paper"], 64)])
