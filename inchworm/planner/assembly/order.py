@@ -30,6 +30,7 @@ from inchworm.simulator import Robot, State, goal_reached, initial_state
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
+SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the serialized search goes back
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 
 
@@ -278,26 +279,36 @@ def focused(goals: Goals, group: int) -> Estimate:
 
 def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock: Clock,
                bottom_up: bool) -> Build | None:
-    """Goal groups one after another, each by a short focused search; None when one cannot be.
+    """Goal groups one after another, each by a short focused search, backtracking when one cannot be.
 
     The next group is the lowest (when ``bottom_up``: structures stand on what is below
-    them), then the nearest to what transit robots can reach.
+    them), then the nearest to what transit robots can reach. At most ``SUBGOAL_CHOICES``
+    groups are tried after each placement before going back; None when all fail.
     """
-    build = root
-    while build.missing:
-        build, _ = evaluated(problem, moves, goals, build)
+    def options(build: Build) -> list[int]:
         level = (lambda g: goals.groups[g].floor) if bottom_up else (lambda g: 0)
         groups = sorted({goals.group_of[i] for i in build.missing}, key=lambda g: (level(g), build.distances[g]))
-        for group in groups:
-            members = goals.groups[group].parts
-            found = best_first(problem, moves, goals, build, focused(goals, group),
-                               lambda b: not any(i in b.missing for i in members), clock, SUBGOAL_BUDGET)
-            if found is not None:
-                build = found
-                break
-        else:
-            return None
-    return build if _done(problem, build) else None
+        return groups[:SUBGOAL_CHOICES]
+
+    def place(build: Build, group: int) -> Build | None:
+        members = goals.groups[group].parts
+        return best_first(problem, moves, goals, build, focused(goals, group),
+                          lambda b: not any(i in b.missing for i in members), clock, SUBGOAL_BUDGET)
+
+    root, _ = evaluated(problem, moves, goals, root)
+    stack: list[tuple[Build, list[int]]] = [(root, options(root))]
+    while stack:
+        build, untried = stack[-1]
+        if not build.missing:
+            return build if _done(problem, build) else None
+        if not untried:
+            stack.pop()
+            continue
+        found = place(build, untried.pop(0))
+        if found is not None:
+            found, _ = evaluated(problem, moves, goals, found)
+            stack.append((found, options(found)))
+    return None
 
 
 def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
