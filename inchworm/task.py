@@ -131,12 +131,14 @@ class Task:
         return to_up(self)
 
 
-def load(problem: str | Path, actions: Sequence[str] = DEFAULT_PACKS, variant: str = "caco") -> Task:
-    """Load a problem file with the action packs named (built in, plugin or directories)."""
+def load(problem: str | Path, actions: Sequence[str | Path] | str | Path = DEFAULT_PACKS, variant: str = "caco") -> Task:
+    """Load a problem file with the action packs named (built in, plugin or directories; a string is one)."""
+    if isinstance(actions, (str, Path)):
+        actions = (str(actions),)
     if variant not in VARIANTS:
         known = ", ".join(sorted(VARIANTS))
         raise InputError(Position("<variant>", 1, 1), f"unknown variant '{variant}' (known: {known})")
-    specs = load_actions(tuple(actions))
+    specs = load_actions(tuple(str(a) for a in actions))
     loaded = load_problem(problem)
     chosen = VARIANTS[variant]
     lifted = lifted_actions(specs, chosen)
