@@ -14,7 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from inchworm.dsl.spec import ActionSpec
-from inchworm.model.geometry import Cell, Frame, Pose, add, aperture_frame, frames_for, pose_of, sub
+from inchworm.model.geometry import Cell, Frame, Pose, aperture_frame, frames_for, pose_of, sub
 from inchworm.model.problem import Problem
 
 
@@ -56,25 +56,26 @@ class GroundAction:
     origin: Cell
 
     def cells(self, offsets: tuple[Cell, ...]) -> tuple[Cell, ...]:
-        return tuple(add(self.origin, o) for o in offsets)
+        x, y, z = self.origin
+        return tuple((x + dx, y + dy, z + dz) for dx, dy, dz in offsets)
 
-    @property
+    @cached_property
     def before(self) -> tuple[Cell, ...]:
         return self.cells(self.schema.before)
 
-    @property
+    @cached_property
     def after(self) -> tuple[Cell, ...]:
         return self.cells(self.schema.after)
 
-    @property
+    @cached_property
     def free(self) -> tuple[Cell, ...]:
         return self.cells(self.schema.free)
 
-    @property
+    @cached_property
     def occupied(self) -> tuple[Cell, ...]:
         return self.cells(self.schema.occupied)
 
-    @property
+    @cached_property
     def supported(self) -> tuple[Cell, ...]:
         return self.cells(self.schema.supported)
 

@@ -14,7 +14,6 @@ import itertools
 import math
 import sys
 import time
-from collections import ChainMap
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 
@@ -25,7 +24,7 @@ from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, neighbours, pose_o
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
-from inchworm.planner.assembly.transit import Moves, Paths, newly_reachable, placements, shortest_paths
+from inchworm.planner.assembly.transit import Moves, Paths, lying, newly_reachable, placements, shortest_paths
 from inchworm.simulator import Robot, State, goal_reached, initial_state
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
@@ -159,8 +158,8 @@ def _estimate(problem: Problem, moves: Moves, goals: Goals, build: Build, paths:
         return tuple(FAR for _ in goals.groups), FAR
     if not robot.structure:
         return build.distances, build.chain
-    view = ChainMap(dict.fromkeys(robot.cells, robot), occupancy)
-    opened = newly_reachable(problem, moves, paths, view, robot.cells)
+    with lying(occupancy, robot) as view:
+        opened = newly_reachable(problem, moves, paths, view, robot.cells)
     if not opened:
         return build.distances, build.chain
     chain = build.chain if goals.chains is None else min(build.chain, goals.chains.gap([robot.pose]))

@@ -8,8 +8,9 @@ sources, so a breadth-first search gives every pose's shortest path from outside
 
 from __future__ import annotations
 
-from collections import ChainMap, deque
+from collections import deque
 from collections.abc import Collection, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -71,10 +72,25 @@ def held(problem: Problem, schema: Schema, origin: Cell, occupancy: Mapping[Cell
     return True
 
 
-def carrying(pose: Pose, occupancy: Mapping[Cell, Robot]) -> Mapping[Cell, Robot]:
-    """The occupancy with the transit robot lying at ``pose`` added (the structure's own dict untouched)."""
-    mover = Robot(MOVER, pose.cells(), False)
-    return ChainMap(dict.fromkeys(mover.cells, mover), occupancy)  # type: ignore[arg-type]
+@contextmanager
+def lying(occupancy: dict[Cell, Robot], robot: Robot) -> Iterator[dict[Cell, Robot]]:
+    """``occupancy`` with ``robot`` added for the block's duration (its cells must be empty)."""
+    for cell in robot.cells:
+        occupancy[cell] = robot
+    try:
+        yield occupancy
+    finally:
+        for cell in robot.cells:
+            del occupancy[cell]
+
+
+def carrying(pose: Pose, occupancy: dict[Cell, Robot]):
+    """``occupancy`` with a transit robot lying at ``pose``, for the block's duration."""
+    return lying(occupancy, Robot(MOVER, pose.cells(), False))
+
+
+def blocked(pose: Pose, occupancy: Mapping[Cell, Robot]) -> bool:
+    return any(cell in occupancy for cell in pose.cells())
 
 
 @dataclass(frozen=True)
@@ -107,7 +123,7 @@ class Paths:
         return actions[::-1]
 
 
-def _explore(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robot], queue: deque[Pose],
+def _explore(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], queue: deque[Pose],
              depth: dict[Pose, int], parent: dict[Pose, tuple[Pose | None, GroundAction]] | None = None,
              known: Collection[Pose] = (), horizon: int | None = None) -> None:
     """Breadth-first from ``queue`` over transit moves, recording every pose reached (not in ``known``).
@@ -118,22 +134,22 @@ def _explore(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robot], qu
         pose = queue.popleft()
         if horizon is not None and depth[pose] > horizon:
             continue
-        view = carrying(pose, occupancy)
-        for schema in moves.transit[pose.axis]:
-            if not held(problem, schema, pose.origin, occupancy):
-                continue
-            action = GroundAction(schema, pose.origin)
-            if not applies(problem, action, view):
-                continue
-            reached = pose_of(action.after)
-            if reached not in depth and reached not in known:
-                depth[reached] = depth[pose] + 1
-                if parent is not None:
-                    parent[reached] = (pose, action)
-                queue.append(reached)
+        with carrying(pose, occupancy) as view:
+            for schema in moves.transit[pose.axis]:
+                if not held(problem, schema, pose.origin, view):
+                    continue
+                action = GroundAction(schema, pose.origin)
+                if not applies(problem, action, view):
+                    continue
+                reached = pose_of(action.after)
+                if reached not in depth and reached not in known:
+                    depth[reached] = depth[pose] + 1
+                    if parent is not None:
+                        parent[reached] = (pose, action)
+                    queue.append(reached)
 
 
-def shortest_paths(problem: Problem, moves: Moves, occupancy: Mapping[Cell, Robot]) -> Paths:
+def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]) -> Paths:
     """Breadth-first over the transit graph of the robots in ``occupancy`` (which do not move)."""
     parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
     depth: dict[Pose, int] = {}
@@ -155,7 +171,7 @@ def pose_codes(size: tuple[int, int, int], origins, axes) -> np.ndarray:
     return np.ravel_multi_index(tuple(origins.T), size) * 3 + np.asarray(axes, dtype=np.int64)
 
 
-def newly_reachable(problem: Problem, moves: Moves, paths: Paths, occupancy: Mapping[Cell, Robot],
+def newly_reachable(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cell, Robot],
                     cells: tuple[Cell, ...], horizon: int = NEW_POSES_HORIZON) -> list[Pose]:
     """The poses a transit robot reaches once a new robot holds ``cells``: moves gripping them, then onward
     for at most ``horizon`` more moves.
@@ -178,27 +194,33 @@ def newly_reachable(problem: Problem, moves: Moves, paths: Paths, occupancy: Map
         if (which[k], origin) in tried or not held(problem, schema, origin, occupancy):
             continue
         tried.add((which[k], origin))
+        before = Pose(origin, int(axes[k]))
+        if blocked(before, occupancy):
+            continue
         action = GroundAction(schema, origin)
-        if applies(problem, action, carrying(Pose(origin, int(axes[k])), occupancy)):
-            reached = pose_of(action.after)
-            if reached not in paths.depth and reached not in depth:
-                depth[reached] = 1
-                queue.append(reached)
+        with carrying(before, occupancy) as view:
+            if not applies(problem, action, view):
+                continue
+        reached = pose_of(action.after)
+        if reached not in paths.depth and reached not in depth:
+            depth[reached] = 1
+            queue.append(reached)
     _explore(problem, moves, occupancy, queue, depth, known=paths.depth, horizon=horizon)
     return list(depth)
 
 
-def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: Mapping[Cell, Robot]
+def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cell, Robot]
                ) -> Iterator[tuple[Pose | None, GroundAction]]:
     """Every placement a robot delivered along ``paths`` can make: (the pose it makes it from, the action)."""
     for action in moves.insertions:
         if action.schema.becomes_structure and applies(problem, action, occupancy):
             yield None, action
     for pose in paths.poses():
-        view = carrying(pose, occupancy)
-        for schema in moves.placements[pose.axis]:
-            if not held(problem, schema, pose.origin, occupancy):
-                continue
-            action = GroundAction(schema, pose.origin)
-            if applies(problem, action, view):
-                yield pose, action
+        found = []
+        with carrying(pose, occupancy) as view:
+            for schema in moves.placements[pose.axis]:
+                if held(problem, schema, pose.origin, view):
+                    action = GroundAction(schema, pose.origin)
+                    if applies(problem, action, view):
+                        found.append(action)
+        yield from ((pose, action) for action in found)
