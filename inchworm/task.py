@@ -29,6 +29,7 @@ from inchworm.simulator import Replay, State, Step, replay
 
 if TYPE_CHECKING:
     from inchworm.planner import PlanOptions
+    from inchworm.simulator.schedule import Schedule
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,19 @@ class Task:
     def validate(self, plan: PlanLike) -> Replay:
         """Replay a plan in the simulator; ``.ok`` tells whether it is valid, ``.reason`` why not."""
         return replay(self.problem, self.steps(plan))
+
+    def schedule(self, plan: PlanLike, name: str = "the plan") -> Schedule:
+        """The plan in parallel time steps, checked (docs/schedules.md); raises PlanRejected for an invalid plan."""
+        from inchworm.simulator.schedule import schedule_plan
+
+        steps = self.steps(plan)
+        schedule, checked = schedule_plan(self.problem, steps, self.variant.name)
+        if not checked.ok:
+            result = replay(self.problem, steps)
+            if not result.ok:
+                raise PlanRejected(result, [s.label for s in steps], name)
+            raise RuntimeError(f"the schedule of a valid plan failed its check: {checked.reason}")
+        return schedule
 
     def write_pddl(self, outdir: str | Path) -> tuple[Path, Path]:
         outdir = Path(outdir)

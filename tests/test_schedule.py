@@ -151,7 +151,7 @@ def test_json_round_trips_and_reads_back_into_the_plans_steps(tmp_path):
     task = inchworm.load(REACH10)
     steps = task.steps(REACH10_PLAN.splitlines())
     schedule, checked = schedule_plan(task.problem, steps, "caco")
-    assert checked.ok
+    assert checked.ok and task.schedule(REACH10_PLAN.splitlines()) == schedule
     text = dumps(schedule)
     assert from_json(json.loads(text)) == schedule
     path = tmp_path / "schedule.json"

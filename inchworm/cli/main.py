@@ -45,11 +45,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     written += [outdir / "output.sas"] if (outdir / "output.sas").exists() and args.via == "fdr" else []
     written += [plan_file]
     if args.schedule:
-        from inchworm.cli.schedule import one_line, schedule_of, write_schedule
+        from inchworm.cli.schedule import summary_line, write_schedule
 
-        schedule = schedule_of(task, result.simulator_steps)
+        schedule = task.schedule(result.simulator_steps)
         written.append(write_schedule(schedule, outdir / "schedule.json"))
-        print(one_line(schedule))
+        print(summary_line(schedule))
     print("wrote " + ", ".join(map(str, written)))
     return ExitCode.OK
 

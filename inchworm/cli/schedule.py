@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
 from inchworm.errors import ExitCode, PlanRejected
 from inchworm.files import write_atomic
-from inchworm.simulator import Step
-from inchworm.simulator.schedule import Schedule, dumps, read_schedule, schedule_plan, to_csv, validate_schedule
-from inchworm.task import Task
+from inchworm.simulator.schedule import Schedule, dumps, read_schedule, to_csv, validate_schedule
+from inchworm.task import Task, load
 
 
 def key_value_lines(figures: dict) -> list[str]:
@@ -20,32 +18,19 @@ def key_value_lines(figures: dict) -> list[str]:
     return [f"{key:<{width}}  {value}" for key, value in figures.items()]
 
 
-def schedule_of(task: Task, steps: Sequence[Step], plan_name: str = "the plan") -> Schedule:
-    """The ASAP schedule of a plan the simulator accepts; a rejected plan raises PlanRejected as validate does."""
-    schedule, checked = schedule_plan(task.problem, steps, task.variant.name)
-    if not checked.ok:
-        result = task.validate(steps)
-        if not result.ok:
-            raise PlanRejected(result, [s.label for s in steps], plan_name)
-        raise RuntimeError(f"the schedule of a valid plan failed its check: {checked.reason}")
-    return schedule
-
-
 def write_schedule(schedule: Schedule, path: Path, as_csv: bool = False) -> Path:
     return write_atomic(path, to_csv(schedule) if as_csv else dumps(schedule))
 
 
-def one_line(schedule: Schedule) -> str:
+def summary_line(schedule: Schedule) -> str:
     figures = schedule.summary()
     return (f"schedule: makespan {figures['makespan']} for {figures['plan_length']} steps "
             f"(ratio {figures['makespan_ratio']}), {figures['robots']} robots, utilisation {figures['utilisation']}")
 
 
 def cmd_schedule(args: argparse.Namespace) -> int:
-    from inchworm.task import load
-
     task = load(args.problem, tuple(args.actions), args.variant)
-    schedule = schedule_of(task, task.steps(Path(args.plan)), args.plan)
+    schedule = task.schedule(Path(args.plan), args.plan)
     target = args.output or ("schedule.csv" if args.csv else "schedule.json")
     if target == "-":
         sys.stdout.write(to_csv(schedule) if args.csv else dumps(schedule))
