@@ -29,17 +29,13 @@ class Progress:
 
     def show(self, stage: str, detail: str = "") -> None:
         """Report what runs now (``stage``) and how far it got (``detail``)."""
-        if not self.enabled:
+        if not self.enabled or self._stop.is_set():
             return
         self.stage, self.detail = stage, detail
         if self._ticker is None:
             self._ticker = threading.Thread(target=self._tick, name="inchworm-progress", daemon=True)
             self._ticker.start()
         self._draw()
-
-    def update(self, detail: str) -> None:
-        if self.enabled:
-            self.detail = detail
 
     def done(self) -> None:
         """Stop redrawing and erase the status line."""

@@ -231,14 +231,18 @@ def _refused(config: Configuration, code: int, log: str) -> InputError:
 
 
 def _pump(stream, lines: list[str], progress: Progress) -> None:
+    """Collect Fast Downward's log as it streams, and keep the progress line up to date."""
     status = SearchStatus()
-    for line in stream:
-        lines.append(line)
-        if progress.enabled:
-            new = read_status(status, line)
-            if new != status:
-                status = new
-                progress.show(status.stage, status.detail())
+    try:
+        for line in stream:
+            lines.append(line)
+            if progress.enabled:
+                new = read_status(status, line)
+                if new != status:
+                    status = new
+                    progress.show(status.stage, status.detail())
+    except (OSError, ValueError):  # the pipe was closed under us after the planner was stopped
+        return
 
 
 def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | None = None,
