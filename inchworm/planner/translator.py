@@ -76,16 +76,21 @@ def run_translator(domain: Path, problem: Path, time_limit: float | None = None,
                                  preexec_fn=_limit_memory(memory_limit_mb))
         status = "ok"
         deadline = None if time_limit is None else start + time_limit
-        while True:
-            pid, code, usage = os.wait4(child.pid, os.WNOHANG)
-            if pid:
-                break
-            if deadline is not None and time.perf_counter() > deadline:
-                child.kill()
-                pid, code, usage = os.wait4(child.pid, 0)
-                status = "time limit"
-                break
-            time.sleep(0.02)
+        try:
+            while True:
+                pid, code, usage = os.wait4(child.pid, os.WNOHANG)
+                if pid:
+                    break
+                if deadline is not None and time.perf_counter() > deadline:
+                    child.kill()
+                    pid, code, usage = os.wait4(child.pid, 0)
+                    status = "time limit"
+                    break
+                time.sleep(0.02)
+        except BaseException:  # Ctrl-C, SIGTERM's Terminated...: the translator must not outlive us
+            child.kill()
+            child.wait()
+            raise
         child.returncode = os.waitstatus_to_exitcode(code)
         seconds = time.perf_counter() - start
         peak_mb = usage.ru_maxrss / 1024
