@@ -1,18 +1,20 @@
 """Planners behind one interface: a task and options in, simulator steps out.
 
 ``PLANNERS`` is the registry that ``--planner`` reads: ``fd`` (Fast Downward on the full
-task), and the domain-specific ones registered beside it.
+task), ``assembly`` (build order and robot paths, docs/assembly.md) and ``auto`` (the
+assembly planner, then Fast Downward in the remaining time), the default.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from inchworm.errors import InputError, Position
+from inchworm.errors import InputError, LimitError, NoPlanError, Position
 from inchworm.planner.fast_downward import SEARCHES, PlannerResult, driver_path, run_planner
 
 if TYPE_CHECKING:
@@ -67,7 +69,30 @@ def _assembly(task: Task, options: PlanOptions) -> Found:
     return plan_assembly(task, options)
 
 
-PLANNERS: dict[str, Planner] = {"fd": _fd, "assembly": _assembly}
+AUTO_SHARE = 0.5  # of the time limit, for the assembly planner before Fast Downward takes over
+AUTO_ALONE = 60.0  # seconds for the assembly planner under auto when there is no time limit
+
+
+def _auto(task: Task, options: PlanOptions) -> Found:
+    """The assembly planner first; Fast Downward on the full task in the remaining time when it fails."""
+    start = time.monotonic()
+    left = options.remaining()
+    share = AUTO_ALONE if left is None else left * AUTO_SHARE
+    try:
+        return _assembly(task, replace(options, time_limit=share, started=start))
+    except (NoPlanError, LimitError) as failure:
+        if options.progress:
+            print(f"auto: {failure}; Fast Downward takes over", file=sys.stderr, flush=True)
+        rest = None if left is None else left - (time.monotonic() - start)
+        if rest is not None and rest <= 0:
+            raise
+        found = _fd(task, replace(options, time_limit=rest, started=time.monotonic()))
+        return replace(found, detail=f"{found.detail}, after the assembly planner found none "
+                                     f"in {time.monotonic() - start:.1f} s")
+
+
+PLANNERS: dict[str, Planner] = {"auto": _auto, "assembly": _assembly, "fd": _fd}
+DEFAULT_PLANNER = "auto"
 
 
 def find_plan(task: Task, options: PlanOptions) -> Found:
@@ -79,5 +104,5 @@ def find_plan(task: Task, options: PlanOptions) -> Found:
     return planner(task, options)
 
 
-__all__ = ["PLANNERS", "SEARCHES", "Found", "PlanOptions", "PlannerResult", "driver_path", "find_plan",
+__all__ = ["DEFAULT_PLANNER", "PLANNERS", "SEARCHES", "Found", "PlanOptions", "PlannerResult", "driver_path", "find_plan",
            "run_planner"]

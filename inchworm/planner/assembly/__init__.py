@@ -26,7 +26,8 @@ def plan_assembly(task: Task, options: PlanOptions) -> Found:
     from inchworm.planner import Found
 
     start = time.monotonic()
-    deadline = None if options.time_limit is None else start + options.time_limit
+    left = options.remaining()
+    deadline = None if left is None else start + left
     if options.workdir is not None:
         task.write_pddl(options.workdir)
     problem = task.problem

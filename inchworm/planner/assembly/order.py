@@ -252,11 +252,12 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             if budget is not None and expanded > budget:
                 return None
             continue
-        for child in successors(problem, moves, goals, build, paths):
-            if child.delivered + robots_needed(goals, child.missing) > problem.robots:
-                continue
-            if reached(child):
-                return child
+        children = [c for c in successors(problem, moves, goals, build, paths)
+                    if c.delivered + robots_needed(goals, c.missing) <= problem.robots]
+        done = [c for c in children if reached(c)]
+        if done:
+            return min(done, key=lambda c: c.steps)
+        for child in children:
             if seen.get(child.key, math.inf) <= child.steps:
                 continue
             seen[child.key] = child.steps
