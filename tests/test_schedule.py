@@ -16,11 +16,12 @@ from test_viewer import REACH10_PLAN, SIZE, colour_pixels, page10, plan10  # noq
 import inchworm
 from inchworm.compiler.variants import VARIANTS
 from inchworm.errors import ExitCode
-from inchworm.viewer.browser import Browser
 from inchworm.simulator import apply, initial_state, replay
 from inchworm.simulator.schedule import (
-    OUTSIDE, build_schedule, conflict, dumps, footprint, from_json, read_schedule, schedule_plan, to_csv, validate_schedule,
+    OUTSIDE, build_schedule, conflict, dumps, footprint, from_json, read_schedule, schedule_plan, to_csv,
+    validate_schedule,
 )
+from inchworm.viewer.browser import Browser
 
 REACH10 = EXAMPLES / "reach10.yaml"
 # Two apertures with a line and a pillar each side: random walks move robots in both halves

@@ -447,7 +447,8 @@ def claim_mismatch(schedule: Schedule, claims: Sequence[Sequence[dict]]) -> tupl
             actual = _entry_json(entry)
             for key, value in claim.items():
                 if value != actual[key]:
-                    return entry, f"the schedule says {key} {json.dumps(value)}, the simulator gives {json.dumps(actual[key])}"
+                    said, given = json.dumps(value), json.dumps(actual[key])
+                    return entry, f"the schedule says {key} {said}, the simulator gives {given}"
     return None
 
 
