@@ -37,6 +37,7 @@ class Configuration:
     label: str  # how messages name it: the --search name, or the alias or search string given
     alias: str | None = None
     search: str | None = None
+    option: str = "<search>"  # where a refusal points: <search>, <fd-alias> or <fd-search>
 
     def arguments(self, inputs: list[Path]) -> list[str]:
         before = ["--alias", self.alias] if self.alias else []
@@ -66,9 +67,9 @@ def configuration(search: str = "lama", fd_alias: str | None = None, fd_search: 
     if fd_alias and fd_search:
         raise InputError(Position("<fd-search>", 1, 1), "give --fd-alias or --fd-search, not both")
     if fd_alias:
-        return Configuration(f"--fd-alias {fd_alias}", alias=fd_alias)
+        return Configuration(f"--fd-alias {fd_alias}", alias=fd_alias, option="<fd-alias>")
     if fd_search:
-        return Configuration(f"--fd-search {quote(fd_search)}", search=fd_search)
+        return Configuration(f"--fd-search {quote(fd_search)}", search=fd_search, option="<fd-search>")
     if search not in SEARCHES:
         known = ", ".join(SEARCHES)
         raise InputError(Position("<search>", 1, 1), f"unknown search {quote(search)} (known: {known})")
@@ -180,9 +181,10 @@ def stop_group(process: subprocess.Popen, grace: float = GRACE) -> None:
 
 
 def _plan_files(work: Path) -> list[Path]:
-    single = work / "sas_plan"
-    numbered = sorted(work.glob("sas_plan.*"), key=lambda p: int(p.suffix[1:]) if p.suffix[1:].isdigit() else -1)
-    return ([single] if single.exists() else []) + [p for p in numbered if p.suffix[1:].isdigit()]
+    """``sas_plan``, or the numbered plans of an anytime search in the order they were found."""
+    numbered = [p for p in work.glob("sas_plan.*") if p.suffix[1:].isdigit()]
+    single = [work / "sas_plan"] if (work / "sas_plan").exists() else []
+    return single + sorted(numbered, key=lambda p: int(p.suffix[1:]))
 
 
 def _read_plan(path: Path) -> list[str] | None:
@@ -218,8 +220,7 @@ def _reason(log: str) -> str:
 
 
 def _refused(config: Configuration, code: int, log: str) -> InputError:
-    where = Position("<fd-alias>" if config.label.startswith("--fd-alias") else
-                     "<fd-search>" if config.label.startswith("--fd-search") else "<search>", 1, 1)
+    where = Position(config.option, 1, 1)
     if code in _UNSUPPORTED and "does not support axioms" in log:
         return InputError(where, f"{config.label} cannot handle this task: Fast Downward compiles its "
                                  "disjunctive goal (reach, or a pose either end of a robot may hold) to an "
