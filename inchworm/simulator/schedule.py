@@ -25,7 +25,7 @@ from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
 from inchworm.simulator.lattice import (
-    Replay, State, Step, StepError, apply, check_global, goal_reached, initial_state, replay,
+    Replay, State, Step, StepError, apply, check_global, goal_reached, initial_state,
 )
 
 FORMAT = "inchworm-schedule/1"
@@ -77,12 +77,12 @@ def _fmt(cell: Any) -> str:
 
 def conflict(first: Step, second: Step) -> str | None:
     """Why ``second`` cannot share a time step with ``first`` (which comes before it), or None."""
-    for cell in sorted(writes(first) & reads(second), key=str):
-        return f"the second reads {_fmt(cell)}, which the first changes"
-    for cell in sorted(reads(first) & writes(second), key=str):
-        return f"the second changes {_fmt(cell)}, which the first reads"
-    for cell in sorted(footprint(first) & footprint(second), key=str):
-        return f"both grip {_fmt(cell)}"
+    checks = ((writes(first) & reads(second), "the second reads {}, which the first changes"),
+              (reads(first) & writes(second), "the second changes {}, which the first reads"),
+              (footprint(first) & footprint(second), "both grip {}"))
+    for shared, why in checks:
+        if shared:
+            return why.format(_fmt(min(shared, key=str)))
     return None
 
 
@@ -124,6 +124,8 @@ class Timeline:
 
 @dataclass(frozen=True)
 class Schedule:
+    """A plan in time steps, each step with its robot and cells; the figures are derived from them."""
+
     problem: str
     variant: str
     time_steps: tuple[tuple[Scheduled, ...], ...]
@@ -167,7 +169,8 @@ def build_schedule(problem: Problem, layers: Sequence[Sequence[Step]], numbers: 
                    variant: str = "", require_goal: bool = True) -> tuple[Schedule, ScheduleCheck]:
     """Check the time steps (``check_schedule``) and name each step's robot and cells from the replay.
 
-    ``numbers`` are the plan numbers of the steps (default: their order in the schedule).
+    ``numbers`` are the plan numbers of the steps (default: their order in the schedule). When
+    the check fails, the schedule holds the steps before the failure.
     """
     numbers = _count(layers) if numbers is None else numbers
     checked = check_schedule(problem, layers, numbers, require_goal)
