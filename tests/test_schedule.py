@@ -258,3 +258,12 @@ def test_viewer_animates_by_time_step_with_the_makespan_in_the_label(reach10_sch
     for colour in ("structure", "transit"):  # the same robots on the same cells (the labels differ)
         assert scheduled[colour] == pytest.approx(planned[colour], rel=0.02, abs=50)
     assert scheduled["transit"] > 2000 and scheduled["structure"] > 4000
+
+
+def test_the_api_views_a_schedule_object_by_time_step(tmp_path):
+    task = inchworm.load(REACH10)
+    schedule = task.schedule(REACH10_PLAN.splitlines())
+    viewer = task.view(schedule, html=tmp_path / "scene.html")
+    viewer.stop()
+    page = (tmp_path / "scene.html").read_text()
+    assert f"time step 5/{schedule.makespan}  (makespan {schedule.makespan})  2 actions: r2 place_line_py" in page

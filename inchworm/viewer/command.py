@@ -13,7 +13,9 @@ from typing import TYPE_CHECKING
 from inchworm.errors import ExitCode, InputError, PlanRejected, Position
 from inchworm.files import write_atomic
 from inchworm.simulator import State, initial_state, replay
-from inchworm.simulator.schedule import is_schedule_file, read_schedule, time_step_states, validate_schedule
+from inchworm.simulator.schedule import (
+    Schedule, build_schedule, is_schedule_file, read_schedule, time_step_states, validate_schedule,
+)
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
@@ -59,7 +61,7 @@ def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[
     """The states the plan (or schedule) goes through, a label per step, and what a step is; raises PlanRejected."""
     if plan is None:
         return [initial_state(task.problem)], [], "step"
-    if isinstance(plan, (str, Path)) and is_schedule_file(plan):
+    if isinstance(plan, Schedule) or isinstance(plan, (str, Path)) and is_schedule_file(plan):
         return _schedule_states(task, plan)
     steps = task.steps(plan)
     labels = [s.label for s in steps]
@@ -69,12 +71,17 @@ def _states(task: Task, plan: PlanLike | None, name: str = "the plan") -> tuple[
     return list(result.states), labels, "step"
 
 
-def _schedule_states(task: Task, path: str | Path) -> tuple[list[State], list[str], str]:
-    """One state per time step of a schedule file, checked as ``validate`` checks it."""
-    file = read_schedule(path, task.reader(), task.variant.name)
-    schedule, checked = validate_schedule(task.problem, file, task.variant.name)
+def _schedule_states(task: Task, source: Schedule | str | Path) -> tuple[list[State], list[str], str]:
+    """One state per time step of a schedule (or a schedule file), checked as ``validate`` checks it."""
+    if isinstance(source, Schedule):
+        layers = [task.steps([e.action for e in actions]) for actions in source.time_steps]
+        numbers = [[e.step for e in actions] for actions in source.time_steps]
+        schedule, checked = build_schedule(task.problem, layers, numbers, task.variant.name)
+    else:
+        file = read_schedule(source, task.reader(), task.variant.name)
+        schedule, checked = validate_schedule(task.problem, file, task.variant.name)
     if not checked.ok:
-        raise PlanRejected(checked.as_replay(), [], str(path))
+        raise PlanRejected(checked.as_replay(), [], "the schedule" if isinstance(source, Schedule) else str(source))
     labels = []
     for actions in schedule.time_steps:
         moves = [f"{e.robot} {e.name}" for e in actions]
@@ -144,7 +151,7 @@ def _present(task: Task, states: list[State], labels: list[str], html: str | Pat
 
 def show(task: Task, plan: PlanLike | None = None, html: str | Path | None = None,
          png: str | Path | None = None) -> Server:
-    """The API's view: a live meshcat viewer of the task and the plan's states.
+    """The API's view: a live meshcat viewer of the task and the plan's states (or a schedule's time steps).
 
     Returns the running ``Server`` (in Jupyter it displays the viewer inline); ``.stop()`` it when done.
     """
