@@ -2,7 +2,7 @@
 
 A plugin is an installed distribution declaring an entry point in the group
 ``inchworm.packs``: its name is the pack's name, its value a module whose directory holds
-the YAML specs (docs/authoring.md, "Publish a pack").
+the YAML specs (docs/api.md, "Plugin packs").
 """
 
 from __future__ import annotations
