@@ -116,7 +116,11 @@ class Task:
     def plan(self, planner: str = "fd", search: str = "lama", via: str = "pddl",
              time_limit: float | None = None, memory_limit: int | None = None,
              options: PlanOptions | None = None, **more) -> PlanResult:
-        """Find a plan and replay it in the simulator; raises NoPlanError, LimitError or PlanRejected."""
+        """Find a plan and replay it in the simulator; raises NoPlanError, LimitError or PlanRejected.
+
+        The keywords are ``PlanOptions``' fields (``fd_alias``, ``fd_search``, ``progress``...);
+        ``time_limit`` is wall-clock seconds for the whole call (docs/api.md).
+        """
         from inchworm.planner import PlanOptions, find_plan
 
         if options is None:
