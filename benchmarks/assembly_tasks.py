@@ -68,14 +68,15 @@ def cubes(gs: int, count: int, gap: int = 1, distance: int = 0) -> BenchTask:
 
 
 def bridge(gs: int, height: int, length: int | None = None) -> BenchTask:
-    """A wall 3 thick and ``height`` high across the room; the target on the floor past it."""
+    """A wall 3 thick and ``height`` high across the room; the target past it, on the floor for walls up to
+    5 high (a hung post reaches four connectors down from the beam), otherwise on the wall's far face."""
     length = gs if length is None else length
     wall = length // 2
     size = [length, min(gs, 5), max(height + 3, 7)] if gs <= 20 else [length, gs, gs]
     problem = {
         "grid": size, "robots": gs, "apertures": _aperture(),
         "obstacles": [{"box": {"min": [wall, 0, 0], "max": [wall + 2, size[1] - 1, height - 1]}}],
-        "goal": {"reach": [wall + 3, size[1] - 1, 0]},
+        "goal": {"reach": [wall + 3, min(size[1] - 1, gs // 4), max(0, height - 5)]},
     }
     return BenchTask(f"bridge-gs{gs}-h{height}", "bridge over a wall", gs, problem)
 

@@ -33,6 +33,24 @@ SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the seriali
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 
 
+@dataclass(frozen=True)
+class Delivery:
+    """One robot's trip: along ``paths`` to ``pose`` (None: it is placed straight from outside), then ``last``."""
+
+    paths: Paths | None = None
+    pose: Pose | None = None
+    last: GroundAction | None = None
+
+    @property
+    def length(self) -> int:
+        trip = self.paths.depth[self.pose] if self.paths is not None and self.pose is not None else 0
+        return trip + (self.last is not None)
+
+    def actions(self) -> tuple[GroundAction, ...]:
+        trip = tuple(self.paths.path(self.pose)) if self.paths is not None and self.pose is not None else ()
+        return trip + ((self.last,) if self.last is not None else ())
+
+
 @dataclass(frozen=True, eq=False)
 class Build:
     """A structure as it stands between deliveries: a node of the build-order search."""
@@ -45,18 +63,18 @@ class Build:
     missing: frozenset[int]  # goal parts not yet satisfied
     chain: int  # scaffold robots still to place before a pose or cell part can be (Chains)
     parent: Build | None = field(default=None, repr=False)
-    delivery: tuple[GroundAction, ...] = field(default=(), repr=False)
+    delivery: Delivery = field(default=Delivery(), repr=False)
 
     def occupancy(self) -> dict[Cell, Robot]:
         return {cell: robot for robot in self.robots for cell in robot.cells}
 
     def plan(self) -> list[GroundAction]:
-        deliveries: list[tuple[GroundAction, ...]] = []
+        deliveries: list[Delivery] = []
         node: Build | None = self
         while node is not None:
             deliveries.append(node.delivery)
             node = node.parent
-        return [action for delivery in reversed(deliveries) for action in delivery]
+        return [action for delivery in reversed(deliveries) for action in delivery.actions()]
 
 
 @dataclass(frozen=True)
@@ -137,12 +155,12 @@ def _parks(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
                else not goals.parts[i].cells.isdisjoint(cells) for i in missing)
 
 
-def _child(goals: Goals, parent: Build, robot: Robot, delivery: tuple[GroundAction, ...],
+def _child(goals: Goals, parent: Build, robot: Robot, delivery: Delivery,
            distances: tuple[int, ...], chain: int) -> Build:
     pose = robot.pose
     cells = frozenset(robot.cells)
     missing = frozenset(i for i in parent.missing if not goals.parts[i].satisfied(cells, frozenset((pose,))))
-    return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)}, parent.steps + len(delivery),
+    return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)}, parent.steps + delivery.length,
                  parent.delivered + 1, distances, missing, chain, parent, delivery)
 
 
@@ -170,22 +188,20 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, paths
     """Every structure one more delivery makes, the shortest delivery kept for each."""
     occupancy = build.occupancy()
     name = f"d{build.delivered + 1}"
-    best: dict[tuple[Pose, bool], tuple[Robot, tuple[GroundAction, ...]]] = {}
+    best: dict[tuple[Pose, bool], tuple[Robot, Delivery]] = {}
 
-    def offer(robot: Robot, delivery: tuple[GroundAction, ...]) -> None:
+    def offer(robot: Robot, delivery: Delivery) -> None:
         key = (robot.pose, robot.structure)
         known = best.get(key)
-        if known is None or len(delivery) < len(known[1]):
+        if known is None or delivery.length < known[1].length:
             best[key] = (robot, delivery)
 
     for pose, action in placements(problem, moves, paths, occupancy):
-        placed = pose_of(action.after)
-        if not _blocks_goal(goals, build.missing, placed):
-            path = tuple(paths.path(pose)) if pose is not None else ()
-            offer(Robot(name, action.after, True), path + (action,))
+        if not _blocks_goal(goals, build.missing, pose_of(action.after)):
+            offer(Robot(name, action.after, True), Delivery(paths, pose, action))
     for pose in paths.poses():
         if _parks(goals, build.missing, pose) and not _blocks_goal(goals, build.missing, pose):
-            offer(Robot(name, pose.cells(), False), tuple(paths.path(pose)))
+            offer(Robot(name, pose.cells(), False), Delivery(paths, pose))
     return [_child(goals, build, robot, delivery, *_estimate(problem, moves, goals, build, paths, occupancy, robot))
             for robot, delivery in best.values()]
 

@@ -24,7 +24,7 @@ from inchworm.simulator.lattice import local_failure
 
 _WAITING = State((), ("next",))  # what an insertion's check needs: a robot waiting outside
 MOVER = "mover"
-NEW_POSES_HORIZON = 12  # moves explored past a new robot when estimating what it opens
+NEW_POSES_HORIZON = 6  # moves explored past a new robot when estimating what it opens
 
 
 @dataclass(frozen=True)
