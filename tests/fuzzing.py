@@ -118,18 +118,38 @@ obstacle = (st.fixed_dictionaries({"cells": st.lists(cell, max_size=3)})
             | st.fixed_dictionaries({}, optional={"cells": st.lists(cell), "box": cell}))
 goal = st.fixed_dictionaries({}, optional={"reach": cell, "occupied": st.lists(cell, max_size=3),
                                            "robots": st.lists(pose, max_size=2)})
-problem_data = st.fixed_dictionaries(
-    {"grid": st.integers(3, 8) | st.lists(st.integers(1, 8), min_size=3, max_size=3) | HOSTILE_NUMBERS | cell,
-     "robots": st.integers(0, 6) | HOSTILE_NUMBERS | HOSTILE_TEXT,
-     "apertures": st.lists(aperture, min_size=1, max_size=2) | HOSTILE_TEXT,
-     "goal": goal | HOSTILE_TEXT},
-    optional={"obstacles": st.lists(obstacle, max_size=2), "structure": st.lists(pose, max_size=3),
-              "colour": HOSTILE_TEXT})
+PROBLEM_FIELDS = {
+    "grid": st.integers(4, 8) | st.lists(st.integers(1, 8), min_size=3, max_size=3) | HOSTILE_NUMBERS | cell,
+    "robots": st.integers(0, 6) | HOSTILE_NUMBERS | HOSTILE_TEXT,
+    "apertures": st.lists(aperture, min_size=1, max_size=2) | HOSTILE_TEXT,
+    "goal": goal | HOSTILE_TEXT,
+    "obstacles": st.lists(obstacle, max_size=2) | HOSTILE_TEXT,
+    "structure": st.lists(pose, max_size=3) | HOSTILE_TEXT,
+    "colour": HOSTILE_TEXT,
+}
+VALID_PROBLEM = {"grid": 6, "robots": 4, "apertures": [{"at": [0, 0, 1], "axis": "x"}],
+                 "obstacles": [{"cells": [[3, 3, 0]]}], "structure": [{"at": [0, 1, 0], "axis": "x"}],
+                 "goal": {"reach": [5, 3, 0]}}
+
+
+@st.composite
+def problem_data(draw) -> dict:
+    """A valid problem with some fields dropped or replaced by hostile values."""
+    data = dict(VALID_PROBLEM)
+    for key, values in PROBLEM_FIELDS.items():
+        fate = draw(st.integers(0, 5))
+        if fate == 0:
+            data[key] = draw(values)
+        elif fate == 1 and key in ("obstacles", "structure"):
+            data.pop(key)
+    if "colour" in data and draw(st.integers(0, 3)):
+        data.pop("colour")
+    return data
 
 
 @st.composite
 def problem_texts(draw) -> str:
-    text = as_yaml(draw(problem_data), draw(st.booleans()))
+    text = as_yaml(draw(problem_data()), draw(st.booleans()))
     edits = draw(st.sampled_from([0, 0, 1, 2, 5]))
     return mutate(text, random.Random(draw(st.integers(0, 2**32))), edits)
 
@@ -141,23 +161,34 @@ span = st.builds(lambda a, b, u: f"{a}..{b}{u}", st.integers(-4, 6), st.integers
 expression = (st.lists(term | span, min_size=1, max_size=3).map(" ".join)
               | st.lists(st.lists(term | span, min_size=1, max_size=3).map(" ".join), min_size=1, max_size=3).map(", ".join)
               | st.text(alphabet="uvwxyz+-.,0123456789 \n\t\\é", max_size=16) | HOSTILE_TEXT)
-spec_data = st.fixed_dictionaries(
-    {"name": st.sampled_from(["hop", "traverse_pz", "insert", "h0p_2"]) | st.from_regex(r"[a-z][a-z0-9_]{0,8}", fullmatch=True)
-     | HOSTILE_TEXT,
-     "displacement": st.sampled_from(["+1u", "+2u", "+1u +1w"]) | expression,
-     "supported": st.sampled_from(["1..4u -1w", "0..3u -1w", "4u"]) | expression,
-     "becomes": st.sampled_from(["transit", "structure"]) | HOSTILE_TEXT},
-    optional={"employable": st.lists(st.sampled_from(["x", "y", "z", "+z", "-x"]) | HOSTILE_TEXT, max_size=3),
-              "free": expression, "occupied": expression, "axis": st.sampled_from(["+u", "-w", "+v"]) | expression,
-              "draws_robot": st.booleans() | HOSTILE_TEXT, "description": HOSTILE_TEXT})
+SPEC_FIELDS = {
+    "name": st.sampled_from(["traverse_pz", "insert", "h0p_2"]) | st.from_regex(r"[a-z][a-z0-9_]{0,8}", fullmatch=True)
+    | HOSTILE_TEXT,
+    "employable": st.lists(st.sampled_from(["x", "y", "z", "+z", "-x"]) | HOSTILE_TEXT, max_size=3) | HOSTILE_TEXT,
+    "displacement": st.sampled_from(["+2u", "+1u +1w"]) | expression,
+    "supported": st.sampled_from(["0..3u -1w", "4u"]) | expression,
+    "becomes": st.sampled_from(["structure"]) | HOSTILE_TEXT,
+    "free": expression, "occupied": expression, "axis": st.sampled_from(["+u", "-w", "+v"]) | expression,
+    "draws_robot": st.booleans() | HOSTILE_TEXT, "description": HOSTILE_TEXT,
+}
+VALID_SPEC = {"name": "hop", "employable": ["x"], "displacement": "+1u", "supported": "1..4u -1w",
+              "becomes": "transit"}
+
+
+@st.composite
+def spec_data(draw) -> dict:
+    """A sound spec with some fields replaced or added."""
+    data = dict(VALID_SPEC, name=draw(st.sampled_from(["hop", "skip", "jump"])))
+    for key, values in SPEC_FIELDS.items():
+        if draw(st.integers(0, 9)) == 0:
+            data[key] = draw(values)
+    return data
 
 
 @st.composite
 def pack_texts(draw) -> str:
-    data = draw(spec_data)
-    if draw(st.booleans()):
-        data.setdefault("employable", ["x"])
-    text = as_yaml({"actions": [data, draw(spec_data)]} if draw(st.booleans()) else data, draw(st.booleans()))
+    data = draw(spec_data())
+    text = as_yaml({"actions": [data, draw(spec_data())]} if draw(st.booleans()) else data, draw(st.booleans()))
     return mutate(text, random.Random(draw(st.integers(0, 2**32))), draw(st.sampled_from([0, 0, 1, 3])))
 
 

@@ -128,6 +128,8 @@ class _Open:
 
 
 class _Composer:
+    """Nodes from the parser's events, under the active limits."""
+
     def __init__(self, loader: yaml.SafeLoader, file: str, text: str) -> None:
         self.loader, self.file, self.text = loader, file, text
         self.limits = limits.active()
@@ -158,11 +160,11 @@ class _Composer:
             if isinstance(event, yaml.ScalarEvent):
                 node, size = self.scalar(event), 1
                 self.count(1, event.start_mark)
-                self.remember(event.anchor, node, 1, None)
+                self.remember(event.anchor, node, 1)
             elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
                 done = stack.pop()
                 node = Node(done.items, done.pos, done.key_pos)
-                self.remember(done.event.anchor, node, done.size, None)
+                self.remember(done.event.anchor, node, done.size)
                 size = done.size
             elif isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
                 if stack and stack[-1].key is None and isinstance(stack[-1].items, dict):
@@ -184,9 +186,9 @@ class _Composer:
                 return node
             self.add(stack[-1], node, size)
 
-    def remember(self, anchor: str | None, node: Node, size: int, opened: _Open | None) -> None:
+    def remember(self, anchor: str | None, node: Node, size: int) -> None:
         if anchor is not None:
-            self.anchors[anchor] = (node, size, opened)
+            self.anchors[anchor] = (node, size, None)
 
     def count(self, size: int, mark: Any) -> None:
         self.nodes += size
