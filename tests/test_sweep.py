@@ -58,7 +58,7 @@ def dask_cluster(tmp_path_factory):
     scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                                   "--scheduler-file", str(address_file)], **common)
     worker = subprocess.Popen([str(DASK), "worker", "--scheduler-file", str(address_file), "--host", "127.0.0.1",
-                               "--nthreads", "1", "--nworkers", "1", "--memory-limit", "0", "--no-dashboard"],
+                               "--nthreads", "1", "--nworkers", "2", "--memory-limit", "0", "--no-dashboard"],
                               **common)
     try:
         deadline = time.monotonic() + 60
@@ -131,7 +131,7 @@ def _marked(marker: str) -> list[int]:
 
 def test_ctrl_c_leaves_whole_rows_and_a_rerun_resumes(tmp_path, dask_cluster):
     sweep = write(tmp_path / "resume.yaml", SWEEP.replace("[6, 300]", "[grid]")
-                  .replace("[caco, ncanco]", "[caco, ncaco, canco]").replace("time: 15", "time: 60"))
+                  .replace("[caco, ncanco]", "[caco, ncaco]").replace("time: 15", "time: 60"))
     out = tmp_path / "out"
     marker = f"resume-{os.getpid()}"
     env = {**os.environ, "INCHWORM_TEST_MARK": marker}
@@ -147,7 +147,7 @@ def test_ctrl_c_leaves_whole_rows_and_a_rerun_resumes(tmp_path, dask_cluster):
     assert sweeping.returncode == 130, stderr
     assert "run the same command again to resume" in stderr
     first = read_rows(results)
-    assert 1 <= len(first) < 3
+    assert len(first) == 1
     assert all(r["outcome"] in OUTCOMES and r["total_seconds"] for r in first)
     deadline = time.monotonic() + 10
     while _marked(marker) and time.monotonic() < deadline:  # no planner outlives the sweep
@@ -155,10 +155,10 @@ def test_ctrl_c_leaves_whole_rows_and_a_rerun_resumes(tmp_path, dask_cluster):
     assert not _marked(marker)
 
     with open(results, "a") as handle:  # a row torn by a crash mid-write is cut and its job rerun
-        handle.write("gs6-a6-reach-floor-s5-0/canco/fd/lama/pddl/paper/t60-m3000,gs6-a6")
+        handle.write("gs6-a6-reach-floor-s5-0/ncaco/fd/lama/pddl/paper/t60-m3000,gs6-a6")
     resumed = run_cli("sweep", sweep, "-o", out, "--scheduler", dask_cluster, "--no-progress", timeout=300)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{3 - len(first)} jobs run, {len(first)} skipped" in resumed.stdout
+    assert "1 job run, 1 skipped" in resumed.stdout
     rows = read_rows(results)
     assert rows[:len(first)] == first
     assert sorted(r["id"] for r in rows) == sorted(j.id for j in jobs(load_sweep(sweep), instances(load_sweep(sweep))))

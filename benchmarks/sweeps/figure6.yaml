@@ -3,7 +3,7 @@
 #   inchworm sweep benchmarks/sweeps/figure6.yaml -o benchmarks/results/figure6
 name: figure6
 seed: 1
-grid: [10, 15, 20, 25, 30, 35, 40]
+grid: [10, 15, 20, 25, 30, 35, 40, 45, 50]
 robots: [100]
 variants: [caco]
 planners: [fd]
@@ -11,5 +11,5 @@ searches: [lama]
 via: [fdr]
 packs: [paper]
 goal: reach-floor
-instances: 3
+instances: 5
 limits: {time: 60, memory: 4000}

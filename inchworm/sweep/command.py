@@ -19,7 +19,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"interrupted: {report.skipped + report.ran} of {report.total} jobs in {results}; "
               "run the same command again to resume", file=sys.stderr)
         return ExitCode.INTERRUPTED
-    print(f"{report.sweep.name}: {report.ran} jobs run, {report.skipped} skipped (already done), "
-          f"{report.total} in {results}")
+    print(f"{report.sweep.name}: {report.ran} job{'s' * (report.ran != 1)} run, "
+          f"{report.skipped} skipped (already done), {report.total} in {results}")
     print("wrote " + ", ".join(map(str, figures)))
     return ExitCode.OK

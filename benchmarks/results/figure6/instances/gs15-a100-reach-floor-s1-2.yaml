@@ -1,0 +1,5 @@
+# inchworm sweep figure6: GS=15, 100 robots, reach-floor goal, seed 1, instance 2
+grid: 15
+robots: 100
+apertures: [{at: [0, 0, 1], axis: x}]
+goal: {reach: [7, 11, 0]}

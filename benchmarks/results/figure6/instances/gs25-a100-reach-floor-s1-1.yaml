@@ -1,0 +1,5 @@
+# inchworm sweep figure6: GS=25, 100 robots, reach-floor goal, seed 1, instance 1
+grid: 25
+robots: 100
+apertures: [{at: [0, 0, 1], axis: x}]
+goal: {reach: [15, 18, 0]}

@@ -1,0 +1,5 @@
+# inchworm sweep figure6: GS=30, 100 robots, reach-floor goal, seed 1, instance 2
+grid: 30
+robots: 100
+apertures: [{at: [0, 0, 1], axis: x}]
+goal: {reach: [27, 23, 0]}

@@ -1,0 +1,5 @@
+# inchworm sweep figure6: GS=40, 100 robots, reach-floor goal, seed 1, instance 0
+grid: 40
+robots: 100
+apertures: [{at: [0, 0, 1], axis: x}]
+goal: {reach: [27, 19, 0]}
