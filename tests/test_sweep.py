@@ -16,6 +16,7 @@ import pytest
 import inchworm
 from conftest import assert_refused, run_cli
 from inchworm.cli.main import main
+from inchworm.planner import PLANNERS
 from inchworm.sweep.instances import instances
 from inchworm.sweep.jobs import jobs
 from inchworm.sweep.results import COLUMNS, OUTCOMES, plan_path
@@ -182,6 +183,21 @@ def test_the_wall_limit_kills_the_job_process_group(tmp_path):
     assert "wall-clock limit of 1 s reached" in row["reason"] and "killed" in row["reason"]
 
 
+def test_a_planner_other_than_fd_runs_through_task_plan(tmp_path):
+    sweep = write(tmp_path / "other.yaml", f"""\
+        grid: [6]
+        planners: [{sorted(set(PLANNERS) - {"fd"})[0]}]
+        instances: 1
+        limits: {{time: 60, memory: 1000}}
+        """)
+    job = jobs(load_sweep(sweep), instances(load_sweep(sweep)))[0]
+    row = run_job(job)
+    assert row["outcome"] == "solved" and row["phase"] == "plan", row
+    problem = tmp_path / f"{job.instance}.yaml"
+    problem.write_text(job.problem_text)
+    assert inchworm.load(problem).validate(row["plan"].splitlines()).ok
+
+
 def test_instances_are_deterministic_problem_files(tmp_path):
     sweep = load_sweep(write(tmp_path / "s.yaml", """\
         seed: 7
@@ -216,24 +232,25 @@ def test_instances_are_deterministic_problem_files(tmp_path):
 
 
 BAD_SWEEPS = [
-    ("grid: [6, 3]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "1:11", "a grid size must be at least 5"),
-    ("grid: [6]\nvariants: [caco, cacao]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "2:18",
+    ("grid: [6, 3]\ninstances: 1\nlimits: {time: 5, memory: 600}\n", "1:11", "a grid size must be at least 5"),
+    ("grid: [6]\nvariants: [caco, cacao]\ninstances: 1\nlimits: {time: 5, memory: 600}\n", "2:18",
      "unknown variant 'cacao'"),
-    ("grid: [6]\nplanners: [fd, magic]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "2:16",
+    ("grid: [6]\nplanners: [fd, magic]\ninstances: 1\nlimits: {time: 5, memory: 600}\n", "2:16",
      "unknown planner 'magic'"),
-    ("grid: [6]\nrobots: [grid, many]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "2:16",
+    ("grid: [6]\nrobots: [grid, many]\ninstances: 1\nlimits: {time: 5, memory: 600}\n", "2:16",
      "robots must be a whole number or 'grid'"),
-    ("grid: [6]\ninstances: 1\nlimits: {time: -5, memory: 500}\n", "3:16", "time limit must be a positive"),
-    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 500}\ngoal: {kind: reach-4d}\n", "4:14",
+    ("grid: [6]\ninstances: 1\nlimits: {time: -5, memory: 600}\n", "3:16", "time limit must be a positive"),
+    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 300}\n", "3:27", "must be at least 512"),
+    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 600}\ngoal: {kind: reach-4d}\n", "4:14",
      "unknown goal generator 'reach-4d'"),
-    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 500}\npacks: [paper, nopack]\n", "4:16",
+    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 600}\npacks: [paper, nopack]\n", "4:16",
      "no such action pack"),
-    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 500}\nsearch: [lama]\n", "4:1", "unknown field 'search'"),
-    ("grid: [6]\nlimits: {time: 5, memory: 500}\n", "1:1", "needs the field 'instances'"),
+    ("grid: [6]\ninstances: 1\nlimits: {time: 5, memory: 600}\nsearch: [lama]\n", "4:1", "unknown field 'search'"),
+    ("grid: [6]\nlimits: {time: 5, memory: 600}\n", "1:1", "needs the field 'instances'"),
     ("grid: [6\ninstances: 1\n", "2:10", "malformed YAML"),
-    ("instances: 1\nlimits: {time: 5, memory: 500}\n", "1:1", "needs the field 'grid' (or 'cells')"),
-    ("grid: [6]\ncells: [[6, 6]]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "2:1", "not both"),
-    ("cells: [[6, 6], [8]]\ninstances: 1\nlimits: {time: 5, memory: 500}\n", "1:17", "a cell is [GS, robots]"),
+    ("instances: 1\nlimits: {time: 5, memory: 600}\n", "1:1", "needs the field 'grid' (or 'cells')"),
+    ("grid: [6]\ncells: [[6, 6]]\ninstances: 1\nlimits: {time: 5, memory: 600}\n", "2:1", "not both"),
+    ("cells: [[6, 6], [8]]\ninstances: 1\nlimits: {time: 5, memory: 600}\n", "1:17", "a cell is [GS, robots]"),
 ]
 
 
@@ -249,5 +266,5 @@ def test_bad_sweep_files_get_one_located_line(tmp_path, capsys, text, where, fra
 
 def test_sweep_help_and_a_bad_file_from_the_command_line(tmp_path):
     assert "--scheduler" in run_cli("sweep", "--help").stdout
-    sweep = write(tmp_path / "bad.yaml", "grid: [6]\nvariants: caco\ninstances: 0\nlimits: {time: 5, memory: 500}\n")
+    sweep = write(tmp_path / "bad.yaml", "grid: [6]\nvariants: caco\ninstances: 0\nlimits: {time: 5, memory: 600}\n")
     assert_refused(run_cli("sweep", sweep, "-o", tmp_path / "out"), f"{sweep}:3:12", "instances must be at least 1")

@@ -18,6 +18,7 @@ from inchworm.model.geometry import ROBOT_LENGTH
 GOAL_KINDS = ("reach-floor", "reach-3d", "structure")
 VIAS = ("pddl", "fdr")
 MIN_GRID = ROBOT_LENGTH + 1  # the aperture's rail and one robot beside it
+MIN_MEMORY_MB = 512  # the job's own process (Python, numpy, inchworm) needs about 400 MB of address space
 
 
 @dataclass(frozen=True)
@@ -191,7 +192,7 @@ def _limits(node: Node) -> Limits:
     seconds = items["time"].value
     if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or seconds <= 0:
         raise items["time"].fail(f"the time limit must be a positive number of seconds, not {seconds!r}")
-    return Limits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=64))
+    return Limits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=MIN_MEMORY_MB))
 
 
 def parse_sweep(root: Node, source: Path) -> Sweep:
