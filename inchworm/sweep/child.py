@@ -1,9 +1,9 @@
 """One job in its own process (``python -m inchworm.sweep.child``): a job on stdin, its phases and result on stdout.
 
-The worker starts it in a new session and kills the whole process group at the wall-clock
-limit; the memory limit is this process's address space (``RLIMIT_AS``), which Fast
-Downward's translator and search inherit. Output lines: ``phase NAME`` when a phase starts,
-then one ``result {json}``.
+The worker starts it in a new session and stops its process group at the wall-clock limit;
+the memory limit is this process's address space (``RLIMIT_AS``), which Fast Downward's
+translator and search inherit. Output lines: ``phase NAME`` as a phase starts (generate,
+translate, search; or plan for a planner other than fd), then one ``result {json}``.
 """
 
 from __future__ import annotations
@@ -17,8 +17,11 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-PHASES = ("generate", "translate", "search", "plan")  # "plan": a planner other than fd, not split
+if TYPE_CHECKING:
+    from inchworm.task import Task
+
 GROUNDING_PHASES = ("generate", "translate")
 STOP_GRACE_SECONDS = 3.0  # between SIGTERM and SIGKILL: Fast Downward's runner stops its group in 2 s
 _current = ["generate"]
@@ -34,7 +37,7 @@ def _limit_memory(megabytes: int) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
-def _terminate(signum, frame) -> None:
+def _terminate(signum: int, frame: object) -> None:
     from inchworm.errors import Terminated
 
     raise Terminated()  # unwinds through the planner runners, which stop their process groups
@@ -71,7 +74,7 @@ def _limit_outcome(error: Exception) -> str:
     return "search_memory_limit" if "memory" in str(error) else "search_time_limit"
 
 
-def _other_planner(task, job: dict, deadline: float) -> dict:
+def _other_planner(task: Task, job: dict, deadline: float) -> dict:
     """A registered planner other than fd, through Task.plan: one phase, no translate/search split."""
     from inchworm.errors import InchwormError, LimitError, NoPlanError
 
@@ -139,7 +142,7 @@ def run(job: dict, work: Path) -> dict:
     plan = "".join(line + "\n" for line in found.plan)
     raw = work / "sas_plan"
     raw.write_text(plan, encoding="utf-8")
-    checked = task.validate(task.reader().read(raw))
+    checked = task.validate(raw)
     if not checked.ok:
         return _failure("error", f"the simulator rejected the plan: step {checked.failed_step}: {checked.reason}",
                         **measured)
