@@ -90,8 +90,11 @@ def run_job(job: Job) -> dict:
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         child = subprocess.Popen([sys.executable, "-m", "inchworm.sweep.child"], stdin=subprocess.PIPE,
                                  stdout=out, stderr=err, start_new_session=True, env=env)
-        child.stdin.write(json.dumps(job.message()).encode())
-        child.stdin.close()
+        try:
+            child.stdin.write(json.dumps(job.message()).encode())
+            child.stdin.close()
+        except BrokenPipeError:  # it died before reading (its stderr says why)
+            pass
         exited, started = _wait(child.pid, out, job.time_limit)
         if not exited:
             _stop(child.pid)
