@@ -4,11 +4,15 @@ own ``contains`` over every lattice point, side by side in the same run.
 Meshes (lattice units, inside a 60^3 grid): a torus of exactly 100,000 faces, and a
 "boulder", a UV sphere of about 100,000 faces with seeded radial bumps. Ours runs several
 times (median; the shell and inside tests separately); the baseline runs once, as
-``mesh.contains`` in batches of 20,000 points over all 216,000 lattice points (trimesh with
-rtree, no embree), and its inside points are compared with ours point for point. Writes
+``mesh.contains`` in batches of 2,000 points over all 216,000 lattice points (trimesh with
+rtree, no embree), or on ``--baseline-points`` seeded random lattice points with its time
+scaled to the grid; its inside points are compared with ours point for point. Writes
 benchmarks/results/voxelise.csv and the table into docs/model.md.
 
     python benchmarks/voxelise.py [--repeats 5] [--baseline-points N] [--no-doc]
+
+The figures in docs/model.md were taken with ``--baseline-points 3000``: over all points the
+baseline takes most of an hour per mesh here (and gigabytes of memory).
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 DOC = ROOT / "docs" / "model.md"
 BEGIN, END = "<!-- voxelise:begin -->", "<!-- voxelise:end -->"
 GS = 60
-BATCH = 20_000
+BATCH = 2_000
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
