@@ -99,11 +99,13 @@ def run_sweep(path: Path | str, outdir: Path | str, scheduler: str | None = None
     outdir = Path(outdir)
     items = instances(sweep)
     everything = jobs(sweep, items)
+    ids = {job.id for job in everything}
     results = outdir / "results.csv"
-    done = finished(results)
+    done = finished(results) & ids
     todo = [job for job in everything if job.id not in done]
     where = scheduler or f"a local cluster of {workers} worker{'s' * (workers != 1)}"
-    print(f"{sweep.name}: {len(everything)} jobs, {len(everything) - len(todo)} already in {results}, "
+    print(f"{sweep.name}: {len(everything)} job{'s' * (len(everything) != 1)}, "
+          f"{len(everything) - len(todo)} already in {results}, "
           f"{len(todo)} to run on {where}", file=sys.stderr, flush=True)
     ran, interrupted = 0, False
     if todo:
@@ -114,10 +116,10 @@ def run_sweep(path: Path | str, outdir: Path | str, scheduler: str | None = None
                 ran = _run(client, todo, outdir, results, progress)
         except KeyboardInterrupt:
             interrupted = True
-            ran = len(finished(results)) - len(done)
+            ran = len(finished(results) & ids) - len(done)
     write_instances(items, outdir)
     start(results)
-    rows = [r for r in read_rows(results) if r["id"] in {job.id for job in everything}]
+    rows = [r for r in read_rows(results) if r["id"] in ids]
     written = write_figures(rows, outdir, f"{sweep.name} ({len(rows)} of {len(everything)} jobs)")
     return SweepReport(sweep, len(everything), len(everything) - len(todo), ran, interrupted,
                        (results, *written))
