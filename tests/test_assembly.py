@@ -137,7 +137,7 @@ def _tiny(rng: random.Random) -> dict:
     elif kind == "occupied":
         problem["goal"] = {"occupied": [[rng.randrange(4, X), rng.randrange(Y), 0]]}
     else:
-        problem["goal"] = {"robots": [{"at": [4, rng.randrange(Y - 3), 0], "axis": "y"}]}
+        problem["goal"] = {"robots": [{"at": [4, rng.randrange(max(1, Y - 3)), 0], "axis": "y"}]}
     return problem
 
 

@@ -50,7 +50,7 @@ class Goals:
     parts: tuple[Part, ...]
     groups: tuple[Group, ...]
     group_of: tuple[int, ...]  # the group of each part
-    chains: Chains | None  # scaffold lengths to the pose and cell parts; None without such parts
+    chains: Chains | None  # scaffold lengths to the goal's parts; None without parts
 
     def distance(self, group: int, cells: tuple[Cell, ...] | list[Cell]) -> int:
         field = self.groups[group].field
@@ -138,8 +138,7 @@ def goals_of(problem: Problem, moves: Moves) -> Goals:
             group_of[i] = len(groups)
         floor = min(c[2] for i in members for c in parts[i].cells) if cells else 0
         groups.append(Group(tuple(members), distance_field(problem, cells), floor))
-    built = [p for p in parts if p.weight]
-    return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, tuple(built)) if built else None)
+    return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, parts) if parts else None)
 
 
 def _covering(cells: tuple[Cell, ...]) -> list[Pose]:
@@ -202,8 +201,9 @@ def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: i
     for part in parts:
         if part.pose is not None:
             targets[part.pose] = None
-        elif part.weight:
-            targets.update(dict.fromkeys(_covering(tuple(part.cells))))
+        else:
+            for cell in part.cells:
+                targets.update(dict.fromkeys(_covering((cell,))))
     templates = [_carrying(moves, axis) for axis in range(3)]
     reach = max([int(np.abs(np.concatenate([t.body, t.gripped])).max(initial=0)) for ts in templates for t in ts]
                 + [0]) + 2 * ROBOT_LENGTH

@@ -93,7 +93,7 @@ def heuristic(goals: Goals, build: Build) -> float:
     value = sum(goals.parts[i].weight for i in build.missing)
     gaps = [max(0, build.distances[g] - 1) / ROBOT_LENGTH for g in {goals.group_of[i] for i in build.missing}]
     nearest = min(gaps, default=0.0)
-    if goals.chains is not None and any(goals.parts[i].weight for i in build.missing):
+    if goals.chains is not None and build.missing:
         nearest = max(nearest, build.chain)
     return value + nearest + OTHER_GAPS * sum(gaps)
 
