@@ -16,7 +16,7 @@ import yaml
 import inchworm
 from conftest import EXAMPLES, ROOT
 from inchworm.compiler.variants import VARIANTS
-from inchworm.errors import ExitCode, NoPlanError
+from inchworm.errors import ExitCode, InputError, NoPlanError
 from inchworm.model.geometry import Pose
 from test_planning import up_validate
 from unified_planning.engines.results import ValidationResultStatus
@@ -145,10 +145,13 @@ def test_as_complete_as_breadth_first_search_on_small_tasks(tmp_path):
     """Blind A* over the full task (breadth-first search in unit costs) against the assembly planner."""
     rng = random.Random(20261213)
     solved = 0
-    for k in range(14):
+    for k in range(16):
         path = tmp_path / f"tiny{k}.yaml"
         path.write_text(yaml.safe_dump(_tiny(rng)))
-        task = inchworm.load(path)
+        try:
+            task = inchworm.load(path)
+        except InputError:  # a goal pose the generator let reach out of the grid: refused at load
+            continue
         try:
             optimal = task.plan(planner="fd", search="astar-blind", time_limit=120)
         except NoPlanError:
