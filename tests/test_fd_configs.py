@@ -74,9 +74,15 @@ def test_fd_alias_and_search_are_passed_as_they_are(flag, value, label, cli, tmp
     assert (tmp_path / "out" / "plan.txt").read_text().count("\n") >= 1
 
 
+def test_a_portfolio_gets_the_time_limit_to_share_out(reach6):
+    result = reach6.plan(fd_alias="seq-sat-fdss-2023", time_limit=60)
+    assert result.detail.startswith("--fd-alias seq-sat-fdss-2023 via pddl") and reach6.validate(result).ok
+
+
 @pytest.mark.parametrize("flag, value, where, fragment", [
     ("--fd-alias", "no-such-alias", "<fd-alias>:1:1", "unknown alias: 'no-such-alias'"),
     ("--fd-search", "astar(nonsense())", "<fd-search>:1:1", "nonsense"),
+    ("--fd-alias", "seq-sat-fdss-2023", "<fd-alias>:1:1", "a portfolio, which shares out a time limit"),
 ])
 def test_configurations_fast_downward_refuses(flag, value, where, fragment, cli, tmp_path):
     assert_refused(cli("plan", REACH6, flag, value, "-o", tmp_path / "out"), where, fragment)

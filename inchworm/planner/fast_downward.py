@@ -228,6 +228,8 @@ def _refused(config: Configuration, code: int, log: str) -> InputError:
                                  "astar-blind for optimal plans")
     if code in _UNSUPPORTED:
         return InputError(where, f"{config.label} cannot handle this task: {_reason(log)}")
+    if "Portfolios need a time limit" in log:
+        return InputError(where, f"{config.label} is a portfolio, which shares out a time limit: give --time-limit")
     return InputError(where, f"Fast Downward refused {config.label}: {_reason(log)}")
 
 
