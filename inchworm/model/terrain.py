@@ -20,7 +20,6 @@ import trimesh
 from PIL import Image, UnidentifiedImageError
 
 from inchworm.dsl.source import Node, mapping, sequence
-from inchworm.errors import InputError
 from inchworm.model.geometry import Cell
 
 MARGIN = 0.5  # a surface closer than this (lattice units) blocks a point
@@ -286,7 +285,7 @@ def read_heightmap(node: Node, scale: float, scale_given: bool) -> tuple[np.ndar
             raise node.fail(f"heightmap '{name}' must hold numbers, not {getattr(values, 'dtype', type(values))}")
     else:
         if not scale_given:
-            raise node.fail(f"a PNG heightmap needs 'scale:', the height in cells of one grey level")
+            raise node.fail("a PNG heightmap needs 'scale:', the height in cells of one grey level")
         try:
             with Image.open(path) as image:
                 if image.mode not in ("1", "L", "I;16", "I"):
