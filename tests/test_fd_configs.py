@@ -186,10 +186,10 @@ def test_fast_downward_log_gives_the_progress_line():
     assert status.detail() == "567 expanded, f = 7, best landmark_sum 3, best ff 1"
 
 
-def _plan_on_a_terminal(tmp_path: Path, *extra: str) -> tuple[int, str, str]:
-    """Run ``plan`` with stderr on a pseudo-terminal; returns the exit code, stdout and what the terminal showed."""
+def _on_a_terminal(tmp_path: Path, *extra: str, command: str = "plan") -> tuple[int, str, str]:
+    """Run a command with stderr on a pseudo-terminal; returns the exit code, stdout and what the terminal showed."""
     leader, follower = os.openpty()
-    command = [sys.executable, "-m", "inchworm.cli.main", "plan", str(REACH6), "-o", str(tmp_path / "out"), *extra]
+    command = [sys.executable, "-m", "inchworm.cli.main", command, str(REACH6), "-o", str(tmp_path / "out"), *extra]
     process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=follower, text=True)
     os.close(follower)
     shown = b""
@@ -208,12 +208,14 @@ def _plan_on_a_terminal(tmp_path: Path, *extra: str) -> tuple[int, str, str]:
 
 
 def test_progress_on_a_terminal_only(tmp_path, cli):
-    code, out, shown = _plan_on_a_terminal(tmp_path)
+    code, out, shown = _on_a_terminal(tmp_path)
     assert code == ExitCode.OK
     assert "inchworm: writing PDDL" in shown and "Fast Downward: searching" in shown and "expanded" in shown
     assert shown.endswith("\r\x1b[K"), "the status line is erased at the end"
     assert "inchworm:" not in out
-    code, _, shown = _plan_on_a_terminal(tmp_path, "--quiet")
+    code, _, shown = _on_a_terminal(tmp_path, "--quiet")
     assert code == ExitCode.OK and shown == ""
+    code, _, shown = _on_a_terminal(tmp_path, "--format", "fdr", command="compile")
+    assert code == ExitCode.OK and "inchworm: writing FDR" in shown
     piped = cli("plan", REACH6, "-o", tmp_path / "piped")
     assert piped.returncode == ExitCode.OK and piped.stderr == ""

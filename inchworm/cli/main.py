@@ -55,13 +55,21 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
+    from inchworm.progress import Progress
+
     task = load_task(args)
     outdir = Path(args.output)
-    if args.format == "fdr":
-        print(f"wrote {task.write_fdr(outdir / 'output.sas')}")
-    else:
-        domain, problem = task.write_pddl(outdir)
-        print(f"wrote {domain} and {problem}")
+    progress = Progress(sys.stderr.isatty() and not args.quiet)
+    try:
+        progress.show(f"writing {args.format.upper()}")
+        if args.format == "fdr":
+            written = f"wrote {task.write_fdr(outdir / 'output.sas')}"
+        else:
+            domain, problem = task.write_pddl(outdir)
+            written = f"wrote {domain} and {problem}"
+    finally:
+        progress.done()
+    print(written)
     return ExitCode.OK
 
 
@@ -201,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     compile_ = commands.add_parser("compile", help="write PDDL or FDR for a variant")
     _add_common(compile_)
     compile_.add_argument("--format", choices=("pddl", "fdr"), default="pddl")
+    compile_.add_argument("-q", "--quiet", action="store_true", help="no progress line on a terminal")
     compile_.add_argument("-o", "--output", type=output_dir, default="inchworm-out", metavar="OUTDIR")
     compile_.set_defaults(run=cmd_compile)
 
