@@ -25,8 +25,11 @@ def _name(parameter: str) -> str:
 
 def to_up(task: Task) -> Problem:
     """``task`` as a ``unified_planning.model.Problem`` (needs the ``unified-planning`` package)."""
-    from unified_planning.model import Fluent, InstantaneousAction, Object, Problem
-    from unified_planning.shortcuts import BoolType, UserType, get_environment
+    try:
+        from unified_planning.model import Fluent, InstantaneousAction, Object, Problem
+        from unified_planning.shortcuts import BoolType, UserType, get_environment
+    except ModuleNotFoundError as missing:
+        raise ModuleNotFoundError("task.to_up() needs unified-planning: pip install 'inchworm[up]'") from missing
 
     environment = get_environment()
     manager = environment.expression_manager
