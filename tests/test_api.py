@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -74,3 +76,9 @@ def test_unknown_variant_and_search_are_input_errors():
         inchworm.load(EXAMPLES / "reach6.yaml", variant="cac0")
     with pytest.raises(inchworm.InputError, match="unknown search 'greedy'"):
         inchworm.load(EXAMPLES / "reach6.yaml").plan(search="greedy")
+
+
+def test_the_api_and_the_viewer_never_import_the_cli():
+    code = ("import sys, inchworm, inchworm.viewer.command, inchworm.compiler.up; "
+            "assert not [m for m in sys.modules if m.startswith('inchworm.cli')], sorted(sys.modules)")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).returncode == 0
