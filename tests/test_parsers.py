@@ -93,6 +93,9 @@ def test_val_rejects_what_the_simulator_rejects(tmp_path):
     task = inchworm.load(EXAMPLES / "reach6.yaml")
     domain, problem = task.write_pddl(tmp_path)
     steps = task.plan(search="lama").steps
+    whole = tmp_path / "plan.txt"
+    whole.write_text("\n".join(steps) + "\n")
+    assert "Plan valid" in _val(domain, problem, whole).stdout
     cut = tmp_path / "cut.txt"
     cut.write_text("\n".join(steps[1:]) + "\n")  # the robot that moves never entered
     assert not task.validate(cut).ok
