@@ -30,6 +30,8 @@ from inchworm.simulator import Robot, State, goal_reached, initial_state
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
 SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the serialized search goes back
+STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter plan
+SHORTER_MIN_BUDGET = 50  # expansions the search for a shorter plan may always take
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 
 
@@ -240,8 +242,10 @@ Estimate = Callable[[Build], float]
 
 
 def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estimate: Estimate,
-               reached: Callable[[Build], bool], clock: Clock, budget: int | None = None) -> Build | None:
+               reached: Callable[[Build], bool], clock: Clock, budget: int | None = None,
+               bound: int | None = None) -> Build | None:
     """Greedy best-first from ``start`` until a build ``reached`` accepts; None when exhausted or over ``budget``.
+    With a ``bound``, builds of that many steps or more are left out.
 
     Children are queued under an estimate of their heuristic; a build's transit paths are
     computed exactly when it is first taken from the queue, and it goes back when the exact
@@ -269,7 +273,8 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
                 return None
             continue
         children = [c for c in successors(problem, moves, goals, build, paths)
-                    if c.delivered + robots_needed(goals, c.missing) <= problem.robots]
+                    if c.delivered + robots_needed(goals, c.missing) <= problem.robots
+                    and (bound is None or c.steps < bound)]
         done = [c for c in children if reached(c)]
         if done:
             return min(done, key=lambda c: c.steps)
@@ -330,7 +335,8 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
 def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
            report: Callable[[str], None] | None = None) -> Outcome:
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
-    whole goal. Raises NoPlanError when every build was tried, LimitError at the deadline."""
+    whole goal; then a search for a shorter plan. Raises NoPlanError when every build was tried,
+    LimitError at the deadline before any plan."""
     clock = Clock(deadline, report)
     root = _root(problem, goals)
     if _done(problem, root):
@@ -345,7 +351,19 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
     if found is None:
         raise NoPlanError(f"assembly: no plan that delivers one robot at a time ({clock.explored} structures "
                           "explored); try --planner fd")
+    found = shorter(problem, moves, goals, root, found, clock) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
+
+
+def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Build, clock: Clock) -> Build | None:
+    """A second search that counts plan steps too, bounded by the plan found and by as many expansions
+    as it took; None when it finds nothing shorter in that effort or before the deadline."""
+    estimate = lambda b: heuristic(goals, b) + b.steps / STEPS_PER_ROBOT  # noqa: E731
+    try:
+        return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and _done(problem, b),
+                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored), bound=found.steps)
+    except LimitError:
+        return None
 
 
 def _done(problem: Problem, build: Build) -> bool:
