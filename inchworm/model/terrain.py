@@ -14,13 +14,16 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from PIL import Image, UnidentifiedImageError
 
 from inchworm.dsl.source import Node, mapping, sequence
 from inchworm.model.geometry import Cell
+
+if TYPE_CHECKING:
+    import trimesh
 
 MARGIN = 0.5  # a surface closer than this (lattice units) blocks a point
 TOLERANCE = 1e-6  # distances within this of MARGIN count as touching, not blocking
@@ -83,6 +86,8 @@ def _clip_box(low: np.ndarray, high: np.ndarray, size: tuple[int, ...]) -> tuple
 
 def shell(triangles: np.ndarray, size: tuple[int, int, int], margin: float = MARGIN) -> np.ndarray:
     """The points of the grid closer than ``margin`` to some triangle, as a boolean (X, Y, Z) grid."""
+    import trimesh  # a second to import: loaded only when a problem holds a mesh
+
     grid = np.zeros(size, dtype=bool)
     if len(triangles) == 0:
         return grid
@@ -211,6 +216,8 @@ def _file(node: Node, what: str, formats: tuple[str, ...] = ()) -> tuple[Path, s
 def read_mesh(node: Node) -> tuple[trimesh.Trimesh, str]:
     """The mesh a ``mesh:`` value names, all of its parts in one, in the file's own units."""
     path, name = _file(node, "mesh")
+    import trimesh
+
     try:
         loaded = trimesh.load(path, force="mesh")
     except Exception as error:  # trimesh raises many kinds for a damaged or unknown file
