@@ -6,6 +6,7 @@ import pytest
 from unified_planning.engines.plan_validator import SequentialPlanValidator
 from unified_planning.engines.results import PlanGenerationResultStatus, ValidationResultStatus
 from unified_planning.io import PDDLReader
+from unified_planning.plans import SequentialPlan
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 import inchworm
@@ -46,12 +47,18 @@ def _ground(action_instance) -> str:
     return "(" + " ".join([action_instance.action.name, *map(str, action_instance.actual_parameters)]) + ")"
 
 
-@pytest.mark.parametrize("variant", ["caco", "canco"])
-def test_a_up_engine_solves_it_and_both_checks_accept_the_plan(variant):
-    task = inchworm.load(EXAMPLES / "reach6.yaml", variant=variant)
+@pytest.fixture(scope="module", params=["caco", "canco"])
+def solved(request):
+    """reach6 in a countable and an agent variant, solved by up-fast-downward's engine."""
+    task = inchworm.load(EXAMPLES / "reach6.yaml", variant=request.param)
     problem = task.to_up()
     with OneshotPlanner(name="fast-downward") as planner:
         result = planner.solve(problem, timeout=120)
+    return task, problem, result
+
+
+def test_a_up_engine_solves_it_and_both_checks_accept_the_plan(solved):
+    task, problem, result = solved
     assert result.status in (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
     steps = [_ground(a) for a in result.plan.actions]
     assert task.validate(steps).ok
@@ -59,13 +66,8 @@ def test_a_up_engine_solves_it_and_both_checks_accept_the_plan(variant):
     assert task.plan(search="lama").length == len(steps)
 
 
-def test_up_validator_rejects_a_plan_the_simulator_rejects():
-    task = inchworm.load(EXAMPLES / "reach6.yaml")
-    problem = task.to_up()
-    with OneshotPlanner(name="fast-downward") as planner:
-        plan = planner.solve(problem, timeout=120).plan
-    from unified_planning.plans import SequentialPlan
-
-    cut = SequentialPlan(plan.actions[1:])
+def test_up_validator_rejects_a_plan_the_simulator_rejects(solved):
+    task, problem, result = solved
+    cut = SequentialPlan(result.plan.actions[1:])
     assert not task.validate([_ground(a) for a in cut.actions]).ok
     assert SequentialPlanValidator().validate(problem, cut).status == ValidationResultStatus.INVALID
