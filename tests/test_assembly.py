@@ -215,3 +215,12 @@ def test_time_limit(tmp_path, cli):
     result = cli("plan", problem, "--actions", *PACKS, "--planner", "assembly", "--time-limit", "2", "-o", tmp_path / "o")
     assert result.returncode == ExitCode.LIMIT, result.stdout + result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_progress_on_a_terminal(tmp_path):
+    from test_fd_configs import _on_a_terminal
+
+    code, out, shown = _on_a_terminal(tmp_path, "--planner", "assembly")
+    assert code == ExitCode.OK, out + shown
+    assert "inchworm: assembly planner" in shown and shown.endswith("\r\x1b[K")
+    assert "inchworm:" not in out

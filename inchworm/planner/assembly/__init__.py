@@ -13,8 +13,9 @@ from typing import TYPE_CHECKING
 from inchworm.compiler.naming import name_steps
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
-from inchworm.planner.assembly.order import search, stderr_report
+from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.transit import Moves
+from inchworm.progress import Progress
 
 if TYPE_CHECKING:
     from inchworm.planner import Found, PlanOptions
@@ -32,7 +33,13 @@ def plan_assembly(task: Task, options: PlanOptions) -> Found:
         task.write_pddl(options.workdir)
     problem = task.problem
     moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
-    outcome = search(problem, moves, goals_of(problem, moves), deadline, stderr_report if options.progress else None)
+    progress = Progress(options.progress)
+    progress.show("assembly planner", "reading the goal")
+    try:
+        outcome = search(problem, moves, goals_of(problem, moves), deadline,
+                         (lambda detail: progress.show("assembly planner", detail)) if options.progress else None)
+    finally:
+        progress.done()
     steps = name_steps(task.actions, task.variant, problem, outcome.actions)
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",

@@ -12,7 +12,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-import sys
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
@@ -227,8 +226,7 @@ class Clock:
                              f"({now - self.start:.1f} s)")
         if self.report is not None and now - self.last_report >= PROGRESS_EVERY:
             self.last_report = now
-            self.report(f"assembly: {self.placed} robots placed in the best structure, {self.explored} structures "
-                        f"explored, {now - self.start:.0f} s")
+            self.report(f"{self.placed} robots placed in the best structure, {self.explored} structures explored")
 
 
 def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build) -> tuple[Build, Paths]:
@@ -369,6 +367,3 @@ def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Bu
 def _done(problem: Problem, build: Build) -> bool:
     return goal_reached(problem, State(build.robots, ()))
 
-
-def stderr_report(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
