@@ -154,6 +154,7 @@ def test_names_the_writers_would_mangle_or_that_collide(tmp_path, problem_file, 
     (pack / "a.yaml").write_text(SPEC.replace("name: hop", "name: traverse_pz"))
     refused(["compile", problem_file(GOOD), "--actions", "paper", pack], capsys, f"{pack / 'a.yaml'}:1:7",
             "generates the name 'traverse_pz_px', which action 'traverse'")
+    refused(["actions", "draw", "plant\nhop"], capsys, "plant\\nhop:1:1", "no such action")
 
 
 # --- semantics: refused at load where the simulator and the PDDL would disagree -----------------------

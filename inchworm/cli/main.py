@@ -16,7 +16,7 @@ from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm import limits
 from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
-from inchworm.errors import ExitCode, InchwormError, PlanRejected, Terminated, one_line
+from inchworm.errors import ExitCode, InchwormError, InputError, PlanRejected, Position, Terminated, one_line
 from inchworm.files import write_atomic
 from inchworm.planner import PLANNERS, SEARCHES
 from inchworm.task import Task, load
@@ -135,8 +135,7 @@ def cmd_draw(args: argparse.Namespace) -> int:
         known = {s.name for s in specs}
         unknown = [n for n in args.names if n not in known]
         if unknown:
-            print(f"{unknown[0]}:1:1: no such action in the packs given", file=sys.stderr)
-            return ExitCode.BAD_INPUT
+            raise InputError(Position(unknown[0], 1, 1), "no such action in the packs given")
         specs = tuple(s for s in specs if s.name in args.names)
     print(draw_all(specs))
     return ExitCode.OK
