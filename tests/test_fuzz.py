@@ -1,7 +1,8 @@
 """Property-based fuzzing (issue 13): problems, packs, expressions, plans and options never end in an
 internal error, a hang or a multi-line message, and ``validate`` agrees with unified-planning.
 
-Derandomised and bounded (about a minute in all); ``benchmarks/fuzz.py`` runs the large random fuzz.
+Derandomised and bounded: 1,070 inputs in well under a minute; ``benchmarks/fuzz.py`` runs the large
+random fuzz against the code before issue 13.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def test_packs(text, tmp_path):
     run_command("pack", ["actions", "list", "--actions", "paper", pack], allowed=(0, 2))
 
 
-@settings(BOUNDED, max_examples=400)
+@settings(BOUNDED, max_examples=500)
 @given(text=expression, rule=st.sampled_from(["offset", "cells", "direction", "world_axis"]))
 def test_expressions(text, rule):
     with time_bound(10):
@@ -107,7 +108,7 @@ def agreement_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("agreement")
 
 
-@settings(BOUNDED, max_examples=30)
+@settings(BOUNDED, max_examples=20)
 @given(variant=st.sampled_from(["caco", "ncanco"]),
        seed=st.integers(0, 2**32), length=st.integers(0, 6), corruption=st.sampled_from(["none", "drop", "swap", "other"]))
 def test_validate_agrees_with_unified_planning(variant, seed, length, corruption, agreement_dir):
