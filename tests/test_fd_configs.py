@@ -18,6 +18,7 @@ from inchworm.planner import fast_downward
 from inchworm.planner.fast_downward import SEARCHES, SearchStatus, group_running, read_status, run_planner
 
 REACH6 = EXAMPLES / "reach6.yaml"
+BRIDGE = (EXAMPLES / "bridge.yaml", ("paper", "bridge"))  # blind A* needs over 40 s: every limit strikes
 OCCUPY = """\
 grid: 6
 robots: 3
@@ -128,7 +129,7 @@ def started_groups(monkeypatch):
 
 
 def test_wall_clock_limit_stops_the_whole_group(started_groups, tmp_path):
-    task = inchworm.load(EXAMPLES / "reach10.yaml")
+    task = inchworm.load(*BRIDGE)
     domain, problem = task.write_pddl(tmp_path)
     start = time.monotonic()
     with pytest.raises(LimitError, match="wall clock"):
@@ -153,7 +154,7 @@ def _children(pid: int) -> list[int]:
 def test_interrupt_stops_the_planner_and_removes_its_files(signum, code, tmp_path):
     scratch = tmp_path / "tmp"
     scratch.mkdir()
-    command = [sys.executable, "-m", "inchworm.cli.main", "plan", str(EXAMPLES / "reach10.yaml"),
+    command = [sys.executable, "-m", "inchworm.cli.main", "plan", str(BRIDGE[0]), "--actions", *BRIDGE[1],
                "--search", "astar-blind", "-o", str(tmp_path / "out")]
     cli = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            env=os.environ | {"TMPDIR": str(scratch)})

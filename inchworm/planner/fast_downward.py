@@ -60,6 +60,7 @@ _CPU_LIMIT_SIGNAL = {256 - 24, -24}  # a component killed by SIGXCPU when the ti
 _INPUT_ERRORS = {2, 31, 33, 36}  # the driver's usage errors, the translator's and search's input errors
 _UNSUPPORTED = {34, 37}
 GRACE = 2.0  # seconds between SIGTERM and SIGKILL
+CPU_MARGIN = 2  # seconds Fast Downward's own CPU limit runs past our wall-clock limit
 
 
 def configuration(search: str = "lama", fd_alias: str | None = None, fd_search: str | None = None) -> Configuration:
@@ -260,8 +261,8 @@ def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | No
     if time_limit is not None and time_limit <= 0:
         raise LimitError("the time limit was reached before Fast Downward started")
     command = [sys.executable, str(driver_path())]
-    if time_limit is not None:  # Fast Downward's own CPU limit: portfolios need one to share out
-        command += ["--overall-time-limit", f"{max(1, math.ceil(time_limit))}s"]
+    if time_limit is not None:  # portfolios need one to share out; the margin lets our wall clock strike first
+        command += ["--overall-time-limit", f"{math.ceil(time_limit) + CPU_MARGIN}s"]
     if memory_limit_mb is not None:
         command += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
     command += config.arguments(inputs)
