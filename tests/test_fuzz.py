@@ -13,6 +13,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import pytest
+import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -131,3 +132,20 @@ def test_validate_agrees_with_unified_planning(variant, seed, length, corruption
     plan = reader.parse_plan_string(up_problem, "\n".join(walk) + "\n")
     theirs = SequentialPlanValidator().validate(up_problem, plan).status.name == "VALID"
     assert ours == theirs, (walk, ours, theirs)
+
+
+@settings(BOUNDED, max_examples=300)
+@given(value=st.text(alphabet="ab+-1 \n\t'\"\\é\x07\u2028", min_size=1, max_size=30),
+       style=st.sampled_from([None, '"', "'", "|", ">"]))
+def test_positions_inside_strings_point_at_the_character(value, style):
+    from inchworm.dsl.source import parse_yaml
+
+    text = yaml.safe_dump({"key": value}, default_style=style, allow_unicode=True, width=12)
+    node = parse_yaml(text, "f.yaml").value["key"]
+    lines = text.splitlines(keepends=True)
+    for index, char in enumerate(node.value):
+        if char.isspace():
+            continue
+        where = node.position_of(index)
+        found = lines[where.line - 1][where.column - 1]
+        assert found == char or found == "\\", (text, index, where)
