@@ -379,3 +379,16 @@ def test_sigterm_and_sigkill_while_writing_fdr(tmp_path, problem_file):
     assert main(["compile", str(problem_file(GOOD)), "--format", "fdr", "-o", str(out)]) == ExitCode.OK
     assert not stale[0].exists(), "the next write of output.sas removes it"
     assert sorted(p.name for p in out.iterdir()) == ["other.txt", "output.sas"]
+
+
+def test_a_file_name_with_a_line_break_stays_in_its_pddl_comment(tmp_path, capsys):
+    folder = tmp_path / "two\nlines"
+    folder.mkdir()
+    problem = folder / "p.yaml"
+    problem.write_text(GOOD)
+    assert main(["compile", str(problem), "-o", str(tmp_path / "out")]) == ExitCode.OK
+    first, second = (tmp_path / "out" / "problem.pddl").read_text().splitlines()[:2]
+    assert first.startswith("; inchworm problem from ") and "two\\nlines" in first
+    assert second.startswith("(define")
+    refused(["compile", folder / "missing.yaml"], capsys, str(folder).replace("\n", "\\n") + "/missing.yaml:1:1",
+            "cannot read")

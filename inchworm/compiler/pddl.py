@@ -13,6 +13,7 @@ from inchworm.compiler.variants import (
     CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant, angle_names, direction_between, pose_reps,
 )
 from inchworm.dsl.expressions import AXES
+from inchworm.errors import escape
 from inchworm.model.geometry import Cell, Pose
 from inchworm.model.problem import Problem
 from inchworm.simulator import Robot, State, initial_state
@@ -251,7 +252,7 @@ def _object_lines(pairs: Typed) -> list[str]:
 def problem_text(problem: Problem, variant: Variant, state: State | None = None) -> str:
     """The PDDL problem; its init is the problem's initial state, or ``state`` when given."""
     state = initial_state(problem) if state is None else state
-    lines = [f"; inchworm problem from {problem.path}, variant {variant.name}",
+    lines = [f"; inchworm problem from {escape(problem.path)}, variant {variant.name}",  # a comment stays one line
              f"(define (problem inchworm-{variant.name}-task)",
              f"  (:domain inchworm-{variant.name})",
              f"  (:requirements {' '.join(REQUIREMENTS)})",
