@@ -25,6 +25,7 @@ from inchworm.dsl.spec import ActionSpec
 from inchworm.errors import InputError, PlanRejected, Position
 from inchworm.files import open_atomic, write_atomic
 from inchworm.model.problem import Problem, load_problem
+from inchworm.planner import DEFAULT_PLANNER
 from inchworm.simulator import Replay, State, Step, replay
 
 if TYPE_CHECKING:
@@ -113,7 +114,7 @@ class Task:
             write_fdr(self.problem, self.actions, self.variant, handle)
         return path
 
-    def plan(self, planner: str = "fd", search: str = "lama", via: str = "pddl",
+    def plan(self, planner: str = DEFAULT_PLANNER, search: str = "lama", via: str = "pddl",
              time_limit: float | None = None, memory_limit: int | None = None,
              options: PlanOptions | None = None, **more) -> PlanResult:
         """Find a plan and replay it in the simulator; raises NoPlanError, LimitError or PlanRejected.

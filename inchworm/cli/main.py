@@ -18,7 +18,7 @@ from inchworm import limits
 from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
 from inchworm.errors import ExitCode, InchwormError, InputError, PlanRejected, Position, Terminated, one_line
 from inchworm.files import write_atomic
-from inchworm.planner import PLANNERS, SEARCHES
+from inchworm.planner import DEFAULT_PLANNER, PLANNERS, SEARCHES
 from inchworm.task import Task, load
 
 
@@ -185,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     plan = commands.add_parser("plan", help="compile, plan with Fast Downward, check the plan in the simulator")
     _add_common(plan)
-    plan.add_argument("--planner", choices=sorted(PLANNERS), default="fd",
+    plan.add_argument("--planner", choices=sorted(PLANNERS), default=DEFAULT_PLANNER,
                       help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
                            "auto: assembly, then fd in the remaining time")
     plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")

@@ -22,11 +22,14 @@ if TYPE_CHECKING:
     from inchworm.task import Task
 
 
+DEFAULT_PLANNER = "auto"  # the benchmark in docs/assembly.md: it solves what fd solves, and far more
+
+
 @dataclass(frozen=True)
 class PlanOptions:
     """How to plan. ``time_limit`` is wall-clock seconds for the whole call."""
 
-    planner: str = "fd"
+    planner: str = DEFAULT_PLANNER
     search: str = "lama"
     via: str = "pddl"  # what Fast Downward reads: the PDDL (translator) or our direct FDR
     time_limit: float | None = None
@@ -92,7 +95,6 @@ def _auto(task: Task, options: PlanOptions) -> Found:
 
 
 PLANNERS: dict[str, Planner] = {"auto": _auto, "assembly": _assembly, "fd": _fd}
-DEFAULT_PLANNER = "auto"
 
 
 def find_plan(task: Task, options: PlanOptions) -> Found:

@@ -354,12 +354,12 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
 
 
 def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Build, clock: Clock) -> Build | None:
-    """A second search that counts plan steps too, bounded by the plan found and by as many expansions
-    as it took; None when it finds nothing shorter in that effort or before the deadline."""
+    """A second search that counts plan steps too, bounded by the plan found and by half the expansions
+    the first took; None when it finds nothing shorter in that effort or before the deadline."""
     estimate = lambda b: heuristic(goals, b) + b.steps / STEPS_PER_ROBOT  # noqa: E731
     try:
         return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and _done(problem, b),
-                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored), bound=found.steps)
+                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // 2), bound=found.steps)
     except LimitError:
         return None
 
