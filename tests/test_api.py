@@ -56,7 +56,7 @@ def test_errors_carry_the_cli_line_and_exit_code(write_file, cli):
 def test_no_plan_is_a_typed_error(write_file):
     task = inchworm.load(write_file("lonely.yaml", UNSOLVABLE))
     with pytest.raises(inchworm.NoPlanError) as raised:
-        task.plan(search="astar-blind", time_limit=120)
+        task.plan(planner="fd", search="astar-blind", time_limit=120)
     assert raised.value.exit_code == ExitCode.NO_PLAN
 
 

@@ -36,7 +36,7 @@ def planned(name: str, tmp_path_factory) -> tuple[Problem, State, str]:
     """Run ``inchworm plan`` on an example as a user would; the problem, final state and output."""
     out = tmp_path_factory.mktemp(name)
     example = EXAMPLES / f"{name}.yaml"
-    result = run_cli("plan", example, "--actions", *PACKS, "--search", "lama", "--time-limit", TIME_LIMIT,
+    result = run_cli("plan", example, "--planner", "fd", "--actions", *PACKS, "--search", "lama", "--time-limit", TIME_LIMIT,
                      "-o", out, timeout=300)
     assert result.returncode == 0, result.stderr
     assert "accepted by the simulator" in result.stdout
@@ -138,9 +138,9 @@ def test_the_paper_pack_alone_cannot_build_a_post(tmp_path, write_file, cli):
         apertures: [{at: [0, 0, 1], axis: x}]
         goal: {robots: [{at: [7, 0, 1], axis: z}]}
     """)
-    alone = cli("plan", problem, "--time-limit", "60", "-o", tmp_path / "a")
+    alone = cli("plan", problem, "--planner", "fd", "--time-limit", "60", "-o", tmp_path / "a")
     assert alone.returncode == 1, alone.stdout + alone.stderr
-    both = cli("plan", problem, "--actions", *PACKS, "--time-limit", "60", "-o", tmp_path / "b")
+    both = cli("plan", problem, "--planner", "fd", "--actions", *PACKS, "--time-limit", "60", "-o", tmp_path / "b")
     assert both.returncode == 0, both.stderr
 
 

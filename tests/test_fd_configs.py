@@ -35,7 +35,7 @@ def reach6():
 
 @pytest.fixture(scope="module")
 def plans(reach6):
-    return {s: reach6.plan(search=s, time_limit=120) for s in SEARCHES if s != "astar-lmcut"}
+    return {s: reach6.plan(planner="fd", search=s, time_limit=120) for s in SEARCHES if s != "astar-lmcut"}
 
 
 @pytest.mark.parametrize("search", [s for s in SEARCHES if s != "astar-lmcut"])
@@ -52,7 +52,7 @@ def test_optimal_searches_agree_and_anytime_is_no_longer_than_lama(plans):
 
 
 def test_lmcut_on_the_reach_goal_is_explained_in_one_line(cli, tmp_path):
-    result = cli("plan", REACH6, "--search", "astar-lmcut", "-o", tmp_path / "out")
+    result = cli("plan", REACH6, "--planner", "fd", "--search", "astar-lmcut", "-o", tmp_path / "out")
     line = assert_refused(result, "<search>:1:1", "astar-lmcut cannot handle this task")
     assert "axiom" in line and "astar-hmax" in line
     assert not (tmp_path / "out" / "plan.txt").exists()
@@ -60,8 +60,8 @@ def test_lmcut_on_the_reach_goal_is_explained_in_one_line(cli, tmp_path):
 
 def test_lmcut_plans_a_conjunctive_goal(write_file):
     task = inchworm.load(write_file("occupy.yaml", OCCUPY))
-    optimal = task.plan(search="astar-lmcut", time_limit=120)
-    assert optimal.length == task.plan(search="astar-blind", time_limit=120).length
+    optimal = task.plan(planner="fd", search="astar-lmcut", time_limit=120)
+    assert optimal.length == task.plan(planner="fd", search="astar-blind", time_limit=120).length
 
 
 @pytest.mark.parametrize("flag, value, label", [
@@ -69,14 +69,14 @@ def test_lmcut_plans_a_conjunctive_goal(write_file):
     ("--fd-search", "eager_greedy([ff()])", "--fd-search 'eager_greedy([ff()])'"),
 ])
 def test_fd_alias_and_search_are_passed_as_they_are(flag, value, label, cli, tmp_path):
-    result = cli("plan", REACH6, flag, value, "-o", tmp_path / "out")
+    result = cli("plan", REACH6, "--planner", "fd", flag, value, "-o", tmp_path / "out")
     assert result.returncode == ExitCode.OK, result.stderr
     assert f"found by {label} via pddl" in result.stdout
     assert (tmp_path / "out" / "plan.txt").read_text().count("\n") >= 1
 
 
 def test_a_portfolio_gets_the_time_limit_to_share_out(reach6):
-    result = reach6.plan(fd_alias="seq-sat-fdss-2023", time_limit=60)
+    result = reach6.plan(planner="fd", fd_alias="seq-sat-fdss-2023", time_limit=60)
     assert result.detail.startswith("--fd-alias seq-sat-fdss-2023 via pddl") and reach6.validate(result).ok
 
 
@@ -86,20 +86,20 @@ def test_a_portfolio_gets_the_time_limit_to_share_out(reach6):
     ("--fd-alias", "seq-sat-fdss-2023", "<fd-alias>:1:1", "a portfolio, which shares out a time limit"),
 ])
 def test_configurations_fast_downward_refuses(flag, value, where, fragment, cli, tmp_path):
-    assert_refused(cli("plan", REACH6, flag, value, "-o", tmp_path / "out"), where, fragment)
+    assert_refused(cli("plan", REACH6, "--planner", "fd", flag, value, "-o", tmp_path / "out"), where, fragment)
 
 
 def test_alias_and_search_string_exclude_each_other(reach6, cli, tmp_path):
     with pytest.raises(InputError, match="not both"):
-        reach6.plan(fd_alias="lama-first", fd_search="astar(blind())")
-    result = cli("plan", REACH6, "--fd-alias", "lama-first", "--fd-search", "astar(blind())")
+        reach6.plan(planner="fd", fd_alias="lama-first", fd_search="astar(blind())")
+    result = cli("plan", REACH6, "--planner", "fd", "--fd-alias", "lama-first", "--fd-search", "astar(blind())")
     assert result.returncode == ExitCode.BAD_INPUT and "not allowed with argument" in result.stderr
 
 
 def test_anytime_search_returns_its_best_plan_when_the_limit_strikes(reach6, plans):
     """Greedy finds a plan, then blind A* finds the optimal one again and again until the limit."""
     start = time.monotonic()
-    result = reach6.plan(fd_search=ANYTIME, time_limit=5)
+    result = reach6.plan(planner="fd", fd_search=ANYTIME, time_limit=5)
     assert time.monotonic() - start < 5 + fast_downward.GRACE + 3
     assert "stopped at the time limit" in result.detail
     assert result.length == plans["astar-blind"].length
@@ -154,7 +154,7 @@ def _children(pid: int) -> list[int]:
 def test_interrupt_stops_the_planner_and_removes_its_files(signum, code, tmp_path):
     scratch = tmp_path / "tmp"
     scratch.mkdir()
-    command = [sys.executable, "-m", "inchworm.cli.main", "plan", str(BRIDGE[0]), "--actions", *BRIDGE[1],
+    command = [sys.executable, "-m", "inchworm.cli.main", "plan", str(BRIDGE[0]), "--planner", "fd", "--actions", *BRIDGE[1],
                "--search", "astar-blind", "-o", str(tmp_path / "out")]
     cli = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            env=os.environ | {"TMPDIR": str(scratch)})
@@ -190,7 +190,9 @@ def test_fast_downward_log_gives_the_progress_line():
 def _on_a_terminal(tmp_path: Path, *extra: str, command: str = "plan") -> tuple[int, str, str]:
     """Run a command with stderr on a pseudo-terminal; returns the exit code, stdout and what the terminal showed."""
     leader, follower = os.openpty()
-    command = [sys.executable, "-m", "inchworm.cli.main", command, str(REACH6), "-o", str(tmp_path / "out"), *extra]
+    planner = ["--planner", "fd"] if command == "plan" else []
+    command = [sys.executable, "-m", "inchworm.cli.main", command, str(REACH6), "-o", str(tmp_path / "out"), *planner,
+               *extra]
     process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=follower, text=True)
     os.close(follower)
     shown = b""
@@ -218,5 +220,5 @@ def test_progress_on_a_terminal_only(tmp_path, cli):
     assert code == ExitCode.OK and shown == ""
     code, _, shown = _on_a_terminal(tmp_path, "--format", "fdr", command="compile")
     assert code == ExitCode.OK and "inchworm: writing FDR" in shown
-    piped = cli("plan", REACH6, "-o", tmp_path / "piped")
+    piped = cli("plan", REACH6, "--planner", "fd", "-o", tmp_path / "piped")
     assert piped.returncode == ExitCode.OK and piped.stderr == ""

@@ -432,7 +432,7 @@ def test_fit_mask_is_ground_origins(make_problem, packs):
 
 def test_cli_plan_via_fdr_end_to_end(tmp_path):
     out = tmp_path / "out"
-    planned = run_cli("plan", EXAMPLES / "reach8.yaml", "--via", "fdr", "-o", out, timeout=120)
+    planned = run_cli("plan", EXAMPLES / "reach8.yaml", "--planner", "fd", "--via", "fdr", "-o", out, timeout=120)
     assert planned.returncode == 0, planned.stderr
     assert (out / "output.sas").exists()
     checked = run_cli("validate", EXAMPLES / "reach8.yaml", out / "plan.txt")

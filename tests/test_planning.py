@@ -27,8 +27,8 @@ def up_validate(outdir: Path, plan: Path | None = None) -> ValidationResultStatu
 @pytest.mark.parametrize("example", ["reach6", "reach8", "reach10"])
 @pytest.mark.parametrize("search", ["lama", "astar-hmax"])
 def test_plan_examples(example, search, cli, tmp_path):
-    result = cli("plan", EXAMPLES / f"{example}.yaml", "--search", search, "--time-limit", "300", "-o", "out",
-                 cwd=tmp_path)
+    result = cli("plan", EXAMPLES / f"{example}.yaml", "--planner", "fd", "--search", search, "--time-limit", "300",
+                 "-o", "out", cwd=tmp_path)
     assert result.returncode == ExitCode.OK, result.stderr
     assert "accepted by the simulator" in result.stdout
     outdir = tmp_path / "out"
@@ -42,7 +42,7 @@ def test_plan_examples(example, search, cli, tmp_path):
 def test_optimal_plan_is_no_longer_than_lama(cli, tmp_path):
     lengths = {}
     for search in ("lama", "astar-hmax"):
-        result = cli("plan", EXAMPLES / "reach8.yaml", "--search", search, "-o", tmp_path / search)
+        result = cli("plan", EXAMPLES / "reach8.yaml", "--planner", "fd", "--search", search, "-o", tmp_path / search)
         assert result.returncode == ExitCode.OK, result.stderr
         lengths[search] = len((tmp_path / search / "plan.txt").read_text().splitlines())
     assert lengths["astar-hmax"] <= lengths["lama"]
@@ -84,7 +84,7 @@ def test_time_limit_exits_limit(cli, write_file, tmp_path):
         apertures: [{at: [0, 0, 1], axis: x}]
         goal: {reach: [13, 13, 0]}
     """)
-    result = cli("plan", problem, "--variant", "ncanco", "--time-limit", "1", "-o", tmp_path / "out")
+    result = cli("plan", problem, "--planner", "fd", "--variant", "ncanco", "--time-limit", "1", "-o", tmp_path / "out")
     assert result.returncode == ExitCode.LIMIT, result.stderr
     assert "time limit" in result.stderr
     assert not (tmp_path / "out" / "plan.txt").exists()

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+import inchworm
 import trimesh
 from PIL import Image
 
@@ -255,14 +257,26 @@ def test_the_committed_scans_are_what_the_script_writes():
     assert committed.volume == pytest.approx(fresh.volume, rel=1e-6) and committed.area == pytest.approx(fresh.area, rel=1e-6)
 
 
-@pytest.mark.parametrize("example, packs, cells", [("pipe.yaml", ["paper", "bridge"], 77), ("terrain.yaml", ["paper"], 64)])
-def test_the_examples_plan_with_the_readme_commands(tmp_path, example, packs, cells):
+def _crosses_the_pipe(cells: set) -> bool:
+    """Some connector stands above the pipe (x 8-11, up to z 3): the structure bridges over it."""
+    return any(8 <= x <= 11 and z >= 4 for x, _, z in cells)
+
+
+def _through_the_pass(cells: set) -> bool:
+    """Some connector lies in the ridge's pass (x 5-8, y 5-8), the only way to the target."""
+    return any(5 <= x <= 8 and 5 <= y <= 8 for x, y, _ in cells)
+
+
+@pytest.mark.parametrize("example, packs, cells, route", [("pipe.yaml", ["paper", "bridge"], 77, _crosses_the_pipe),
+                                                          ("terrain.yaml", ["paper"], 64, _through_the_pass)])
+def test_the_examples_plan_with_the_readme_commands(tmp_path, example, packs, cells, route):
     done = run_cli("plan", EXAMPLES / example, "--actions", *packs, "--via", "fdr", "--time-limit", "120",
                    "-o", tmp_path, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "accepted by the simulator" in done.stdout and done.stderr == ""
-    steps = (tmp_path / "plan.txt").read_text().splitlines()
-    assert len(steps) > 20
+    task = inchworm.load(EXAMPLES / example, packs)
+    replayed = task.validate(tmp_path / "plan.txt")
+    assert replayed.ok and route({c for r in replayed.states[-1].robots for c in r.cells})
     stats = run_cli("stats", EXAMPLES / example, "--actions", *packs, "--json", timeout=120)
     assert stats.returncode == 0, stats.stderr
     report = json.loads(stats.stdout)

@@ -32,8 +32,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     started = time.monotonic()  # the wall-clock time limit bounds the whole command, loading included
     task = load_task(args)
     outdir = Path(args.output)
-    (outdir / "plan.txt").unlink(missing_ok=True)  # never leave an old plan looking like this run's
-    (outdir / "schedule.json").unlink(missing_ok=True)
+    for stale in ("plan.txt", "schedule.json", "output.sas"):  # never leave old outputs looking like this run's
+        (outdir / stale).unlink(missing_ok=True)
     options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
                           memory_limit=args.memory_limit, workdir=outdir, fd_alias=args.fd_alias,
                           fd_search=args.fd_search, started=started,
@@ -42,7 +42,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     plan_file = write_atomic(outdir / "plan.txt", result.text())
     print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
     written = [outdir / "domain.pddl", outdir / "problem.pddl"]
-    written += [outdir / "output.sas"] if (outdir / "output.sas").exists() and args.via == "fdr" else []
+    written += [outdir / "output.sas"] if (outdir / "output.sas").exists() else []  # Fast Downward read our FDR
     written += [plan_file]
     if args.schedule:
         from inchworm.cli.schedule import summary_line, write_schedule

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from inchworm.errors import InputError, LimitError, NoPlanError, Position
-from inchworm.planner.fast_downward import SEARCHES, PlannerResult, driver_path, run_planner
+from inchworm.planner.fast_downward import SEARCHES, PlannerResult, configuration, driver_path, run_planner
 
 if TYPE_CHECKING:
     from inchworm.simulator import Step
@@ -103,6 +103,7 @@ def find_plan(task: Task, options: PlanOptions) -> Found:
     if planner is None:
         known = ", ".join(sorted(PLANNERS))
         raise InputError(Position("<planner>", 1, 1), f"unknown planner '{options.planner}' (known: {known})")
+    configuration(options.search, options.fd_alias, options.fd_search)  # a bad one is refused whoever plans
     return planner(task, options)
 
 
