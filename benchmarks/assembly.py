@@ -93,7 +93,7 @@ def summary(rows: list[dict]) -> str:
     tasks = list(dict.fromkeys(r["task"] for r in rows))
     solved = {run: sum(1 for t in tasks if by.get((t, run), {}).get("outcome") == "solved") for run in RUNS}
     both = [t for t in tasks if all(by.get((t, r), {}).get("outcome") == "solved" for r in ("assembly", "fd-lama"))]
-    lines = [f"solved: " + ", ".join(f"{run} {n}/{len(tasks)}" for run, n in solved.items() if any(
+    lines = ["solved: " + ", ".join(f"{run} {n}/{len(tasks)}" for run, n in solved.items() if any(
         (t, run) in by for t in tasks))]
     fd_only = [t for t in tasks if by.get((t, "fd-lama"), {}).get("outcome") == "solved"
                and by.get((t, "assembly"), {}).get("outcome") != "solved"]

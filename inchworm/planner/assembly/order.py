@@ -3,8 +3,11 @@
 A node is the set of robots that stand still (structure, and transit robots parked on a
 goal). Its successors deliver one more robot: inserted at an aperture, carried along a
 shortest transit path, then placed as structure or parked where the goal wants it. The
-heuristic counts the goal parts still missing and how far, in robot lengths, the nearest
-connector is from each group of them (distance fields around obstacles).
+heuristic counts the goal parts still missing and the scaffold still needed to the nearest
+of them: the larger of the gap from what transit robots reach (distance fields around
+obstacles) and the scaffold chain behind the goal. Goal groups are placed one at a time
+first (``serialized``); the whole-goal search follows when that fails, and a second search
+that counts steps then looks for a shorter plan. See docs/assembly.md.
 """
 
 from __future__ import annotations
@@ -62,7 +65,7 @@ class Build:
     delivered: int
     distances: tuple[int, ...]  # per goal group: from the nearest cell a transit robot can reach
     missing: frozenset[int]  # goal parts not yet satisfied
-    chain: int  # scaffold robots still to place before a pose or cell part can be (Chains)
+    chain: int  # scaffold robots still to place before a goal part can be (goals.Chains)
     parent: Build | None = field(default=None, repr=False)
     delivery: Delivery = field(default=Delivery(), repr=False)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Collection, Iterator, Mapping
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -84,7 +84,7 @@ def lying(occupancy: dict[Cell, Robot], robot: Robot) -> Iterator[dict[Cell, Rob
             del occupancy[cell]
 
 
-def carrying(pose: Pose, occupancy: dict[Cell, Robot]):
+def carrying(pose: Pose, occupancy: dict[Cell, Robot]) -> AbstractContextManager[dict[Cell, Robot]]:
     """``occupancy`` with a transit robot lying at ``pose``, for the block's duration."""
     return lying(occupancy, Robot(MOVER, pose.cells(), False))
 
