@@ -39,20 +39,22 @@ OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the neares
 
 @dataclass(frozen=True)
 class Delivery:
-    """One robot's trip: along ``paths`` to ``pose`` (None: it is placed straight from outside), then ``last``."""
+    """One robot's trip: its transit moves (the insertion first), then ``last`` (None: it parks)."""
 
-    paths: Paths | None = None
-    pose: Pose | None = None
+    trip: tuple[GroundAction, ...] = ()
     last: GroundAction | None = None
+
+    @staticmethod
+    def along(paths: Paths, pose: Pose | None, last: GroundAction | None = None) -> Delivery:
+        """The trip to ``pose`` (None: placed straight from outside); the paths themselves are not kept."""
+        return Delivery(tuple(paths.path(pose)) if pose is not None else (), last)
 
     @property
     def length(self) -> int:
-        trip = self.paths.depth[self.pose] if self.paths is not None and self.pose is not None else 0
-        return trip + (self.last is not None)
+        return len(self.trip) + (self.last is not None)
 
     def actions(self) -> tuple[GroundAction, ...]:
-        trip = tuple(self.paths.path(self.pose)) if self.paths is not None and self.pose is not None else ()
-        return trip + ((self.last,) if self.last is not None else ())
+        return self.trip + ((self.last,) if self.last is not None else ())
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,22 +194,24 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, paths
     """Every structure one more delivery makes, the shortest delivery kept for each."""
     occupancy = build.occupancy()
     name = f"d{build.delivered + 1}"
-    best: dict[tuple[Pose, bool], tuple[Robot, Delivery]] = {}
+    best: dict[tuple[Pose, bool], tuple[Robot, Pose | None, GroundAction | None, int]] = {}
 
-    def offer(robot: Robot, delivery: Delivery) -> None:
+    def offer(robot: Robot, pose: Pose | None, last: GroundAction | None) -> None:
         key = (robot.pose, robot.structure)
+        length = (paths.depth[pose] if pose is not None else 0) + (last is not None)
         known = best.get(key)
-        if known is None or delivery.length < known[1].length:
-            best[key] = (robot, delivery)
+        if known is None or length < known[3]:
+            best[key] = (robot, pose, last, length)
 
     for pose, action in placements(problem, moves, paths, occupancy):
         if not _blocks_goal(goals, build.missing, pose_of(action.after)):
-            offer(Robot(name, action.after, True), Delivery(paths, pose, action))
+            offer(Robot(name, action.after, True), pose, action)
     for pose in paths.poses():
         if _parks(goals, build.missing, pose) and not _blocks_goal(goals, build.missing, pose):
-            offer(Robot(name, pose.cells(), False), Delivery(paths, pose))
-    return [_child(goals, build, robot, delivery, *_estimate(problem, moves, goals, build, paths, occupancy, robot))
-            for robot, delivery in best.values()]
+            offer(Robot(name, pose.cells(), False), pose, None)
+    return [_child(goals, build, robot, Delivery.along(paths, pose, last),
+                   *_estimate(problem, moves, goals, build, paths, occupancy, robot))
+            for robot, pose, last, _ in best.values()]
 
 
 @dataclass
