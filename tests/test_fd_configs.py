@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import inchworm
-from conftest import EXAMPLES, ROOT, assert_refused
+from conftest import EXAMPLES, ROOT, assert_refused, child_processes
 from inchworm.errors import ExitCode, InputError, LimitError
 from inchworm.planner import fast_downward
 from inchworm.planner.fast_downward import SEARCHES, SearchStatus, group_running, read_status, run_planner
@@ -138,18 +138,6 @@ def test_wall_clock_limit_stops_the_whole_group(started_groups, tmp_path):
     assert started_groups and not group_running(started_groups[0].pid)
 
 
-def _children(pid: int) -> list[int]:
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            found.append(int(stat.parent.name))
-    return found
-
-
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, ExitCode.INTERRUPTED), (signal.SIGTERM, ExitCode.TERMINATED)])
 def test_interrupt_stops_the_planner_and_removes_its_files(signum, code, tmp_path):
     scratch = tmp_path / "tmp"
@@ -161,7 +149,7 @@ def test_interrupt_stops_the_planner_and_removes_its_files(signum, code, tmp_pat
     deadline = time.monotonic() + 60
     planner = []
     while not planner and time.monotonic() < deadline:
-        planner = _children(cli.pid)
+        planner = child_processes(cli.pid)
         time.sleep(0.1)
     assert planner, "Fast Downward never started"
     time.sleep(1.0)

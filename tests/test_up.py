@@ -11,19 +11,10 @@ from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 import inchworm
 from conftest import EXAMPLES
-from inchworm.compiler.variants import VARIANTS
+from test_parsers import FORMS
 
 get_environment().credits_stream = None
 
-FORMS = """\
-grid: [5, 3, 3]
-robots: 2
-apertures: [{at: [0, 1, 1], axis: x}]
-goal:
-  reach: [4, 1, 1]
-  occupied: [[2, 1, 1]]
-  robots: [{at: [0, 1, 1], axis: x}]
-"""
 
 
 @pytest.mark.parametrize("variant, packs", [("caco", ("paper", "bridge")), ("ncanco", ("paper",))])

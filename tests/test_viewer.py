@@ -25,7 +25,7 @@ import pytest
 import trimesh
 from PIL import Image
 
-from conftest import EXAMPLES, run_cli
+from conftest import EXAMPLES, child_processes, run_cli
 import inchworm
 from inchworm.model.geometry import Pose
 from inchworm.model.problem import load_problem
@@ -246,19 +246,6 @@ def _first_line(process: subprocess.Popen, timeout: float) -> str:
     return lines[0]
 
 
-def _children(pid: int) -> list[int]:
-    """The processes whose parent is ``pid`` (Linux /proc)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            found.append(int(stat.parent.name))
-    return found
-
-
 def _gone(pid: int) -> bool:
     try:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
@@ -293,7 +280,7 @@ def test_live_server_serves_the_scene_on_loopback_then_stops(plan10):
                                       "a => [a.getRoot().parent.name + '/' + a.getRoot().name, a.getRoot().visible])]")
             state = min(12, math.floor(moment[0] + 1e-6))
             assert moment[0] > 0.5 and all(shown == _spans_state(node, state) for node, shown in moment[1])
-        servers = _children(process.pid)
+        servers = child_processes(process.pid)
         assert servers, "the meshcat server runs as a child process"
         process.send_signal(signal.SIGINT)
         assert process.wait(timeout=15) == 0
