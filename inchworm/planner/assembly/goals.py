@@ -89,6 +89,11 @@ def distance_field(problem: Problem, sources: frozenset[Cell]) -> np.ndarray:
     return dist.reshape(shape)[1:-1, 1:-1, 1:-1].copy()
 
 
+def makers(moves: Moves, pose: Pose) -> list[GroundAction]:
+    """The ground placements whose mover ends at ``pose`` (wherever they may apply)."""
+    return [GroundAction(s, sub(pose.origin, pose_of(s.after).origin)) for s in moves.placements[pose.axis]]
+
+
 def achiever_cells(problem: Problem, moves: Moves, pose: Pose) -> frozenset[Cell]:
     """Where a rider must lie to place a robot at ``pose``: the movers' cells of the placements that make it.
 
@@ -96,9 +101,7 @@ def achiever_cells(problem: Problem, moves: Moves, pose: Pose) -> frozenset[Cell
     """
     blocked = problem.obstacles | problem.anchors
     cells: set[Cell] = set()
-    for schema in moves.placements[pose.axis]:
-        placed = pose_of(schema.after).origin
-        action = GroundAction(schema, sub(pose.origin, placed))
+    for action in makers(moves, pose):
         body = action.before + action.free + action.after
         if all(problem.inside(c) and c not in blocked for c in body) and \
                 all(problem.inside(c) and c not in problem.obstacles for c in action.supported + action.occupied):
@@ -170,12 +173,8 @@ class _Carrying:
 
 
 def _carrying(moves: Moves, axis: int) -> list[_Carrying]:
-    found = []
-    for schema in moves.placements[axis]:
-        action = GroundAction(schema, sub((0, 0, 0), pose_of(schema.after).origin))
-        found.append(_Carrying(np.array(action.before + action.free + action.after, dtype=np.int64).reshape(-1, 3),
-                               np.array(action.supported, dtype=np.int64).reshape(-1, 3)))
-    return found
+    return [_Carrying(np.array(a.before + a.free + a.after, dtype=np.int64).reshape(-1, 3),
+                      np.array(a.supported, dtype=np.int64).reshape(-1, 3)) for a in makers(moves, Pose((0, 0, 0), axis))]
 
 
 @dataclass(frozen=True)
