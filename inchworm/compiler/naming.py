@@ -144,6 +144,34 @@ class PlanReader:
         return steps
 
 
+def namings(lifted: list[LiftedAction], origin: Cell, variant: Variant, state: State,
+            occupancy: dict) -> list[Step]:
+    """Every way the variant names one ground behaviour at ``origin`` in ``state``, as simulator steps.
+
+    Countable insertions carry the number waiting outside, agent insertions each robot
+    outside; moves take the mover's name (agents) and the lifted action whose connector 1 is
+    where the mover's is (non-canonical).
+    """
+    agent = not variant.countable
+    if lifted[0].schema.draws_robot:
+        signature = Signature(lifted[0], agent)
+        action = GroundAction(lifted[0].schema, origin)
+        if not agent:
+            outside = len(state.outside)
+            return [Step(action, None, None, outside, signature.ground_name(origin, None, outside))]
+        return [Step(action, name, None, None, signature.ground_name(origin, name)) for name in state.outside]
+    mover = occupancy[add(origin, lifted[0].schema.before[0])]
+    steps = []
+    for candidate in lifted:
+        first = connector1(candidate, origin)
+        if first is not None and first != mover.cells[0]:
+            continue
+        robot = mover.name if agent else None
+        steps.append(Step(GroundAction(candidate.schema, origin), robot, first, None,
+                          Signature(candidate, agent).ground_name(origin, robot)))
+    return steps
+
+
 def variant_steps(actions: tuple[LiftedAction, ...], variant: Variant, grounding: Grounding, state: State) -> list[Step]:
     """Every ground action of the variant applicable in ``state``, as a named simulator step."""
     by_schema: dict[Schema, list[LiftedAction]] = {}
@@ -154,26 +182,8 @@ def variant_steps(actions: tuple[LiftedAction, ...], variant: Variant, grounding
     steps: list[Step] = []
     for ground_action in grounding.candidates(r.pose for r in state.robots if not r.structure):
         lifted = by_schema.get(ground_action.schema)
-        if not lifted or local_failure(problem, state, Step(ground_action), occupancy) is not None:
-            continue
-        origin = ground_action.origin
-        if ground_action.schema.draws_robot:
-            signature = Signature(lifted[0], not variant.countable)
-            if variant.countable:
-                outside = len(state.outside)
-                steps.append(Step(ground_action, None, None, outside, signature.ground_name(origin, None, outside)))
-            else:
-                steps += [Step(ground_action, name, None, None, signature.ground_name(origin, name))
-                          for name in state.outside]
-            continue
-        mover = occupancy[ground_action.before[0]]
-        for action in lifted:
-            first = connector1(action, origin)
-            if first is not None and first != mover.cells[0]:
-                continue
-            robot = None if variant.countable else mover.name
-            name = Signature(action, not variant.countable).ground_name(origin, robot)
-            steps.append(Step(ground_action, robot, first, None, name))
+        if lifted and local_failure(problem, state, Step(ground_action), occupancy) is None:
+            steps += namings(lifted, ground_action.origin, variant, state, occupancy)
     return steps
 
 
@@ -181,31 +191,19 @@ def name_steps(actions: tuple[LiftedAction, ...], variant: Variant, problem: Pro
                ground_actions: list[GroundAction]) -> list[Step]:
     """Name a plan found at the ground level in the variant's lifted actions, following each robot.
 
-    A ground action is matched by its behaviour (``Schema.key``); agents take the simulator's
-    robot names, countable insertions the number waiting outside, non-canonical moves the
-    lifted action whose connector 1 is where the mover's is.
+    A ground action is matched by its behaviour (``Schema.key``), then named as ``namings``
+    says (the next robot outside, for agent insertions).
     """
     by_key: dict[tuple, list[LiftedAction]] = {}
     for action in actions:
         by_key.setdefault(action.schema.key(), []).append(action)
-    agent = not variant.countable
     state = initial_state(problem)
     steps: list[Step] = []
     for ground_action in ground_actions:
         lifted = by_key.get(ground_action.schema.key())
         if not lifted:
             raise ValueError(f"no lifted action of variant {variant.name} behaves as {ground_action.schema.name}")
-        origin = ground_action.origin
-        if ground_action.schema.draws_robot:
-            action, first = lifted[0], None
-            robot = state.outside[0] if agent else None
-            outside = None if agent else len(state.outside)
-        else:
-            mover = state.occupancy()[ground_action.before[0]]
-            action = next(a for a in lifted if connector1(a, origin) in (None, mover.cells[0]))
-            first, robot, outside = connector1(action, origin), mover.name if agent else None, None
-        name = Signature(action, agent).ground_name(origin, robot, outside)
-        step = Step(GroundAction(action.schema, origin), robot, first, outside, name)
+        step = namings(lifted, ground_action.origin, variant, state, state.occupancy())[0]
         state = apply(problem, state, step, check=False)
         steps.append(step)
     return steps
