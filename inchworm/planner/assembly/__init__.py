@@ -2,7 +2,8 @@
 
 Structure never moves and nothing grips a transit robot, so robots can be delivered one
 at a time: ``search`` chooses which placement comes next, ``transit`` finds each robot's
-path over the structure as it stands, both from the one grounding. See docs/assembly.md.
+path over the structure as it stands, both from the one grounding; ``pipeline`` then
+re-times the deliveries so that the parallel schedule is short. See docs/assembly.md.
 """
 
 from __future__ import annotations
@@ -14,8 +15,13 @@ from inchworm.compiler.naming import name_steps
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
+from inchworm.planner.assembly.pipeline import pipelined
 from inchworm.planner.assembly.transit import Moves
 from inchworm.progress import Progress
+
+PIPELINE_SECONDS = 5.0  # at most this long re-timing the deliveries for the parallel schedule
+PIPELINE_SHARE = 0.5  # and at most half as long as the search took (plus the minimum)
+PIPELINE_MIN_SECONDS = 0.5
 
 if TYPE_CHECKING:
     from inchworm.planner import Found, PlanOptions
@@ -38,9 +44,14 @@ def plan_assembly(task: Task, options: PlanOptions) -> Found:
     try:
         outcome = search(problem, moves, goals_of(problem, moves), deadline,
                          (lambda detail: progress.show("assembly planner", detail)) if options.progress else None)
+        progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
+        searched = time.monotonic() - start
+        budget = min(PIPELINE_SECONDS, PIPELINE_SHARE * searched + PIPELINE_MIN_SECONDS)
+        actions = pipelined(problem, moves, outcome.actions,
+                            time.monotonic() + budget if deadline is None else min(deadline, time.monotonic() + budget))
     finally:
         progress.done()
-    steps = name_steps(task.actions, task.variant, problem, outcome.actions)
+    steps = name_steps(task.actions, task.variant, problem, actions)
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",
                  f"the assembly planner in {seconds:.2f} s ({outcome.delivered} robots delivered, "

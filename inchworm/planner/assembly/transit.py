@@ -134,19 +134,25 @@ def _explore(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], queue
         pose = queue.popleft()
         if horizon is not None and depth[pose] > horizon:
             continue
-        with carrying(pose, occupancy) as view:
-            for schema in moves.transit[pose.axis]:
-                if not held(problem, schema, pose.origin, view):
-                    continue
+        for action in moves_from(problem, moves, pose, occupancy):
+            reached = pose_of(action.after)
+            if reached not in depth and reached not in known:
+                depth[reached] = depth[pose] + 1
+                if parent is not None:
+                    parent[reached] = (pose, action)
+                queue.append(reached)
+
+
+def moves_from(problem: Problem, moves: Moves, pose: Pose, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
+    """The transit moves a robot lying at ``pose`` can make over the robots in ``occupancy``."""
+    found = []
+    with carrying(pose, occupancy) as view:
+        for schema in moves.transit[pose.axis]:
+            if held(problem, schema, pose.origin, view):
                 action = GroundAction(schema, pose.origin)
-                if not applies(problem, action, view):
-                    continue
-                reached = pose_of(action.after)
-                if reached not in depth and reached not in known:
-                    depth[reached] = depth[pose] + 1
-                    if parent is not None:
-                        parent[reached] = (pose, action)
-                    queue.append(reached)
+                if applies(problem, action, view):
+                    found.append(action)
+    return found
 
 
 def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]) -> Paths:

@@ -1,0 +1,235 @@
+"""Pipelined deliveries: each robot's path re-chosen so that it finishes earliest in the parallel schedule.
+
+A one-at-a-time plan is a sequence of deliveries; the schedule layers it ASAP
+(``inchworm.simulator.schedule``), so the next robot enters while the previous one still
+travels wherever their footprints do not meet. Given the robots before it, ``earliest_trip``
+picks, among a robot's shortest paths to the pose it places itself from, the one whose last
+step comes earliest: a step's time only grows with the time its robot is ready, so one pass
+over the shortest-path layers finds it exactly. ``pipelined`` then moves single deliveries
+earlier or later in the order where every robot can still make its trip and the makespan
+shrinks. The plan is never made longer; each delivery is checked over the structure it
+meets, and the simulator replays the result like any plan. See docs/schedules.md.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Iterator, Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+from typing import Any
+
+from inchworm.model.geometry import Cell, Pose, pose_of
+from inchworm.model.grounding import GroundAction
+from inchworm.model.problem import Problem
+from inchworm.planner.assembly.transit import Moves, applies, carrying, moves_from
+from inchworm.simulator import Robot, Step, initial_state, replay
+from inchworm.simulator.schedule import asap_times, footprint
+
+Latest = dict[Any, int]  # per footprint cell: the time step of the latest step that touched it
+
+
+def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
+    """A one-at-a-time plan cut into its deliveries: each starts with an insertion."""
+    current: list[GroundAction] = []
+    for action in actions:
+        if action.schema.draws_robot and current:
+            yield current
+            current = []
+        current.append(action)
+    if current:
+        yield current
+
+
+def ready(latest: Latest, action: GroundAction, after: int = 0) -> int:
+    """The ASAP time step of ``action`` once its robot's previous step is at ``after``."""
+    return 1 + max(after, max((latest.get(c, 0) for c in footprint(Step(action))), default=0))
+
+
+def record(latest: Latest, action: GroundAction, time: int) -> None:
+    for cell in footprint(Step(action)):
+        latest[cell] = time
+
+
+def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
+                  ) -> tuple[list[GroundAction], dict[Pose, list[GroundAction]]]:
+    """The insertions a transit robot can make now, and the moves out of every pose they lead to."""
+    entries = [a for a in moves.insertions if not a.schema.becomes_structure and applies(problem, a, occupancy)]
+    edges: dict[Pose, list[GroundAction]] = {}
+    queue = deque(pose_of(a.after) for a in entries)
+    while queue:
+        pose = queue.popleft()
+        if pose in edges:
+            continue
+        edges[pose] = moves_from(problem, moves, pose, occupancy)
+        queue.extend(pose_of(a.after) for a in edges[pose] if pose_of(a.after) not in edges)
+    return entries, edges
+
+
+def _steps_to(goal: Pose, edges: dict[Pose, list[GroundAction]]) -> dict[Pose, int]:
+    """Fewest transit moves from each pose to ``goal``."""
+    into: dict[Pose, list[Pose]] = {}
+    for pose, actions in edges.items():
+        for action in actions:
+            into.setdefault(pose_of(action.after), []).append(pose)
+    togo = {goal: 0}
+    queue = deque([goal])
+    while queue:
+        pose = queue.popleft()
+        for previous in into.get(pose, ()):
+            if previous not in togo:
+                togo[previous] = togo[pose] + 1
+                queue.append(previous)
+    return togo
+
+
+def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], latest: Latest, goal: Pose,
+                  last: GroundAction | None) -> list[GroundAction] | None:
+    """Among the shortest trips to ``goal`` (insertion first), the one whose final step (``last``, or the
+    arrival when the robot parks) comes earliest in the schedule; None when ``goal`` cannot be reached."""
+    entries, edges = transit_graph(problem, moves, occupancy)
+    togo = _steps_to(goal, edges)
+    starts = [a for a in entries if pose_of(a.after) in togo]
+    if not starts:
+        return None
+    length = 1 + min(togo[pose_of(a.after)] for a in starts)
+    label: dict[Pose, tuple[int, GroundAction, Pose | None]] = {}  # earliest time, the step, the pose before
+    layer: set[Pose] = set()
+    for action in starts:
+        pose, time = pose_of(action.after), ready(latest, action)
+        if 1 + togo[pose] == length and (pose not in label or time < label[pose][0]):
+            label[pose] = (time, action, None)
+            layer.add(pose)
+    for steps in range(1, length):
+        following: set[Pose] = set()
+        for pose in layer:
+            for action in edges[pose]:
+                reached = pose_of(action.after)
+                if togo.get(reached) != length - steps - 1:
+                    continue
+                time = ready(latest, action, label[pose][0])
+                if reached not in following or time < label[reached][0]:
+                    label[reached] = (time, action, pose)
+                    following.add(reached)
+        layer = following
+    trip: list[GroundAction] = []
+    current: Pose | None = goal
+    while current is not None:
+        _, action, current = label[current]
+        trip.append(action)
+    return trip[::-1]
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One delivery as the build order fixed it: where its trip ends and how it ends there."""
+
+    goal: Pose | None  # the pose the trip ends at; None when the robot is placed straight from outside
+    last: GroundAction | None  # the placement; None when the robot parks at ``goal``
+    robot: tuple[tuple[Cell, ...], bool]  # its cells at the end, and whether it is structure
+
+    @staticmethod
+    def of(delivery: Sequence[GroundAction]) -> Leg:
+        last = delivery[-1] if delivery[-1].schema.becomes_structure else None
+        trip = delivery[:-1] if last is not None else delivery
+        goal = pose_of(trip[-1].after) if trip else None
+        return Leg(goal, last, ((last or trip[-1]).after, last is not None))
+
+
+@dataclass
+class Site:
+    """The structure and the schedule as they stand after some deliveries."""
+
+    occupancy: dict[Cell, Robot]
+    latest: Latest
+    makespan: int = 0
+    plan: list[GroundAction] = field(default_factory=list)
+
+    def copy(self) -> Site:
+        return Site(dict(self.occupancy), dict(self.latest), self.makespan, list(self.plan))
+
+
+def deliver(problem: Problem, moves: Moves, site: Site, leg: Leg, number: int) -> bool:
+    """Add ``leg`` to ``site`` along its earliest trip; False (site unusable) when it cannot be made there."""
+    trip: list[GroundAction] = []
+    if leg.goal is not None:
+        found = earliest_trip(problem, moves, site.occupancy, site.latest, leg.goal, leg.last)
+        if found is None:
+            return False
+        trip = found
+    if leg.last is not None:
+        with carrying(leg.goal, site.occupancy) if leg.goal is not None else nullcontext(site.occupancy) as view:
+            if not applies(problem, leg.last, view):
+                return False
+    time = 0
+    for action in trip + ([leg.last] if leg.last is not None else []):
+        time = ready(site.latest, action, time)
+        record(site.latest, action, time)
+        site.plan.append(action)
+    site.makespan = max(site.makespan, time)
+    robot = Robot(f"p{number}", *leg.robot)
+    for cell in robot.cells:
+        site.occupancy[cell] = robot
+    return True
+
+
+def _sites(problem: Problem, moves: Moves, legs: Sequence[Leg], start: Site, first: int = 0,
+           deadline: float | None = None) -> list[Site] | None:
+    """The site after each of ``legs[first:]``, from ``start`` (the site after ``legs[:first]``); None when
+    a leg cannot be made or the deadline passes."""
+    sites = []
+    site = start.copy()
+    for number, leg in enumerate(legs[first:], first + 1):
+        if (deadline is not None and time.monotonic() > deadline) or not deliver(problem, moves, site, leg, number):
+            return None
+        sites.append(site.copy())
+    return sites
+
+
+def _score(site: Site) -> tuple[int, int]:
+    return site.makespan, len(site.plan)
+
+
+def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], deadline: float) -> list[GroundAction]:
+    """The plan's deliveries re-timed for the schedule: each robot's path re-chosen to finish earliest,
+    then, until ``deadline``, single deliveries moved earlier or later where that shortens the makespan
+    (first improvement). Never longer than ``actions``, which come back unchanged when time runs out
+    first or nothing is gained."""
+    legs = [Leg.of(d) for d in deliveries(actions)]
+    root = Site({cell: robot for robot in initial_state(problem).robots for cell in robot.cells}, {})
+    sites = _sites(problem, moves, legs, root, deadline=deadline)
+    if not sites:
+        return list(actions)
+    improved = True
+    while improved and time.monotonic() < deadline:
+        improved = False
+        for i, j in _moves(len(legs)):
+            if time.monotonic() > deadline:
+                break
+            order = legs[:]
+            order.insert(i, order.pop(j))
+            first = min(i, j)
+            tail = _sites(problem, moves, order, sites[first - 1] if first else root, first, deadline)
+            if tail is not None and len(tail[-1].plan) <= len(actions) and _score(tail[-1]) < _score(sites[-1]):
+                legs, sites, improved = order, sites[:first] + tail, True
+                break
+    best = sites[-1]
+    if len(best.plan) > len(actions) or _score(best) >= (max(asap_times([Step(a) for a in actions]), default=0), len(actions)):
+        return list(actions)
+    return _accepted(problem, best.plan, actions)
+
+
+def _moves(count: int) -> Iterator[tuple[int, int]]:
+    """(to, from) for moving one delivery in an order of ``count``: the shortest moves first."""
+    for gap in range(1, count):
+        for j in range(count):
+            for i in (j - gap, j + gap):
+                if 0 <= i < count:
+                    yield i, j
+
+
+def _accepted(problem: Problem, plan: list[GroundAction], original: Sequence[GroundAction]) -> list[GroundAction]:
+    """``plan`` when the simulator replays it to the goal, else ``original`` (a pack's local checks may miss a
+    global rule that the new order breaks)."""
+    return plan if replay(problem, [Step(a) for a in plan]).ok else list(original)

@@ -1,0 +1,157 @@
+"""Pipelined deliveries: each robot's trip is the earliest-finishing shortest one, the plan is never
+longer, the simulator accepts it, and the makespan shrinks where the order allows."""
+
+from __future__ import annotations
+
+import random
+import time
+
+import pytest
+from conftest import EXAMPLES
+
+import inchworm
+from inchworm.model.geometry import pose_of
+from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.planner.assembly.goals import goals_of
+from inchworm.planner.assembly.order import search
+from inchworm.planner.assembly.pipeline import (
+    Leg, Site, _sites, deliveries, earliest_trip, pipelined, ready, transit_graph,
+)
+from inchworm.planner.assembly.transit import Moves
+from inchworm.simulator import Step, initial_state, replay
+from inchworm.simulator.schedule import asap_times, footprint
+
+PACKS = ("paper", "bridge")
+LADDER = """
+grid: [17, 7, 6]
+robots: 4
+apertures: [{at: [0, 0, 1], axis: x}]
+structure:
+  - {at: [4, 0, 0], axis: x}
+  - {at: [8, 0, 0], axis: x}
+  - {at: [12, 0, 0], axis: x}
+  - {at: [4, 5, 0], axis: x}
+  - {at: [8, 5, 0], axis: x}
+  - {at: [12, 5, 0], axis: x}
+  - {at: [4, 1, 0], axis: y}
+  - {at: [9, 1, 0], axis: y}
+  - {at: [14, 1, 0], axis: y}
+goal: {robots: [{at: [14, 5, 1], axis: z}]}
+"""
+
+
+@pytest.fixture(scope="module")
+def cube():
+    task = inchworm.load(EXAMPLES / "cube.yaml", PACKS)
+    moves = Moves.of(task.problem, canonical_schemas(build_schemas(task.specs)))
+    outcome = search(task.problem, moves, goals_of(task.problem, moves), None)
+    return task, moves, outcome.actions
+
+
+def makespan(actions) -> int:
+    return max(asap_times([Step(a) for a in actions]), default=0)
+
+
+def root(problem) -> Site:
+    return Site({cell: robot for robot in initial_state(problem).robots for cell in robot.cells}, {})
+
+
+def finish(latest, trip, last) -> int:
+    time_step = 0
+    for action in list(trip) + ([last] if last is not None else []):
+        time_step = ready(latest, action, time_step)
+    return time_step
+
+
+def every_shortest_trip(problem, moves, occupancy, goal):
+    """All shortest trips to ``goal`` by brute force: every insertion, then every move, depth first."""
+    entries, edges = transit_graph(problem, moves, occupancy)
+    best: list[list] = []
+
+    def walk(trip, seen):
+        pose = pose_of(trip[-1].after)
+        if pose == goal:
+            if not best or len(trip) < len(best[0]):
+                best.clear()
+            if not best or len(trip) == len(best[0]):
+                best.append(list(trip))
+            return
+        if best and len(trip) >= len(best[0]):
+            return
+        for action in edges.get(pose, ()):
+            reached = pose_of(action.after)
+            if reached not in seen:
+                walk(trip + [action], seen | {reached})
+
+    for entry in entries:
+        walk([entry], {pose_of(entry.after)})
+    return best
+
+
+def test_each_trip_is_the_earliest_finishing_of_all_shortest_trips(tmp_path):
+    """Over a ladder of two squares, where robots can go round either way, and with the cells made busy
+    until random time steps: the trip chosen finishes as early as the best of every shortest trip."""
+    path = tmp_path / "ladder.yaml"
+    path.write_text(LADDER)
+    task = inchworm.load(path, PACKS)
+    moves = Moves.of(task.problem, canonical_schemas(build_schemas(task.specs)))
+    occupancy = root(task.problem).occupancy
+    _, edges = transit_graph(task.problem, moves, occupancy)
+    rng = random.Random(5)
+    cells = sorted({cell for actions in edges.values() for a in actions for cell in footprint(Step(a))}, key=str)
+    with_choice = 0
+    for _ in range(20):
+        latest = {cell: rng.randrange(12) for cell in rng.sample(cells, len(cells) // 3)}
+        for goal in sorted(edges, key=str):
+            trips = every_shortest_trip(task.problem, moves, occupancy, goal)
+            chosen = earliest_trip(task.problem, moves, occupancy, latest, goal, None)
+            assert len(chosen) == len(trips[0])
+            assert finish(latest, chosen, None) == min(finish(latest, t, None) for t in trips)
+            with_choice += len({finish(latest, t, None) for t in trips}) > 1
+    assert with_choice >= 10  # goals where the choice of trip mattered
+
+
+def test_the_plan_is_never_longer_and_the_simulator_accepts_it(cube):
+    task, moves, actions = cube
+    plan = pipelined(task.problem, moves, actions, time.monotonic() + 30)
+    assert len(plan) <= len(actions)
+    assert makespan(plan) <= makespan(actions)
+    assert replay(task.problem, [Step(a) for a in plan]).ok
+    assert sorted(tuple(d[-1].after) for d in deliveries(plan)) == sorted(tuple(d[-1].after) for d in deliveries(actions))
+
+
+def test_a_delivery_put_late_is_moved_back_and_the_makespan_shrinks(cube):
+    """From an order one move worse than the planner's, the pass finds a shorter schedule again."""
+    task, moves, actions = cube
+    legs = [Leg.of(d) for d in deliveries(actions)]
+    start = root(task.problem)
+    worse = None
+    for j in range(len(legs)):
+        for i in range(j + 1, len(legs)):
+            order = legs[:]
+            order.insert(i, order.pop(j))
+            sites = _sites(task.problem, moves, order, start)
+            if sites is not None and sites[-1].makespan > makespan(actions):
+                worse = sites[-1].plan
+                break
+        if worse is not None:
+            break
+    assert worse is not None and replay(task.problem, [Step(a) for a in worse]).ok
+    better = pipelined(task.problem, moves, worse, time.monotonic() + 60)
+    assert makespan(better) < makespan(worse) and len(better) <= len(worse)
+    assert replay(task.problem, [Step(a) for a in better]).ok
+
+
+def test_no_time_left_gives_the_plan_back_unchanged(cube):
+    task, moves, actions = cube
+    assert pipelined(task.problem, moves, actions, time.monotonic() - 1) == list(actions)
+
+
+def test_the_planner_pipelines_what_it_returns(cube):
+    """``plan`` with the assembly planner returns the pipelined plan: its schedule is no longer than the
+    search's own plan, and no longer in steps."""
+    task, _, actions = cube
+    result = task.plan(planner="assembly", time_limit=120)
+    schedule = task.schedule(result)
+    assert schedule.plan_length <= len(actions)
+    assert schedule.makespan <= makespan(actions)
