@@ -1,18 +1,20 @@
 """Makespan against plan length: how much parallel schedules shorten a build.
 
-For each task a planner (``--planner``: Fast Downward by default, via the direct FDR) finds
-a plan, the simulator accepts it, and ``inchworm.simulator.schedule`` groups it into ASAP
-time steps. The baseline is the sequential plan: one step per time step, makespan = plan
-length. The table gives the robots the plan uses, plan length, makespan and their ratio
-(target: <= 0.5 with 10 or more robots), utilisation, the widest time step, and the cost of
-scheduling (schedule and check) next to a plain replay of the plan (medians of 3 runs).
+For each task a planner (``--planner``: the assembly planner by default, Fast Downward via
+the direct FDR with ``fd``) finds a plan, the simulator accepts it, and
+``inchworm.simulator.schedule`` groups it into ASAP time steps. Two baselines run beside it
+in the same run: the sequential plan (one step per time step, makespan = plan length) and,
+for the assembly planner, the same search without its pipelining pass
+(``PlanOptions(pipeline=False)``: every robot's first shortest path, in the search's order).
+The table gives the robots the plan uses, plan length, makespan and their ratio (target:
+<= 0.5 with 10 or more robots), the unpipelined makespan, utilisation, the widest time step,
+and the cost of scheduling (schedule and check) next to a plain replay (medians of 3 runs).
 
-Tasks: examples/bridge.yaml and examples/cube.yaml, two cubes side by side, floor targets
-near the far corner of GS^3 rooms, and the bridge, cube and two cubes scaled into GS rooms
-(the generators of benchmarks/assembly_tasks.py). Sizes Fast Downward does not solve within
-the time limit are reported as such; rerun with ``--planner assembly`` once it is registered.
+Tasks: examples/bridge.yaml and examples/cube.yaml, two cubes side by side at GS 15, floor
+targets near the far corner of GS^3 rooms, and the bridge, a cube and two cubes placed
+GS/3 cells from the aperture in GS rooms (the generators of benchmarks/assembly_tasks.py).
 
-    python benchmarks/schedule.py [--planner fd] [--sizes 30 40 50 60] [--time-limit 300] [--only floor]
+    python benchmarks/schedule.py [--planner assembly|auto|fd] [--sizes 30 40 50 60] [--time-limit 300] [--only floor]
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ from inchworm.simulator.schedule import schedule_plan  # noqa: E402
 from machine import describe  # noqa: E402
 
 FIELDS = ("task", "family", "gs", "planner", "status", "robots", "plan_length", "makespan", "ratio", "utilisation",
-          "max_parallel", "plan_s", "schedule_s", "replay_s", "schedule_vs_replay")
+          "max_parallel", "plan_s", "unpipelined_plan_length", "unpipelined_makespan", "unpipelined_plan_s",
+          "pipeline_gain", "schedule_s", "replay_s", "schedule_vs_replay")
 
 
 def example(name: str, family: str) -> tuple[str, str, int, Path, tuple[str, ...]]:
@@ -85,6 +88,12 @@ def measure(name: str, family: str, gs: int, path: Path, packs: tuple[str, ...],
     schedule, checked = schedule_plan(task.problem, steps, task.variant.name)
     assert checked.ok, checked.reason
     figures = schedule.summary()
+    if planner != "fd" and result.planner == "assembly":
+        plain = task.plan(planner=planner, via="fdr", time_limit=time_limit, memory_limit=4000, pipeline=False)
+        before = task.schedule(plain).summary()
+        row |= {"unpipelined_plan_length": before["plan_length"], "unpipelined_makespan": before["makespan"],
+                "unpipelined_plan_s": round(plain.seconds, 2),
+                "pipeline_gain": round(before["makespan"] / figures["makespan"], 3)}
     scheduling = median_seconds(lambda: schedule_plan(task.problem, steps))
     replaying = median_seconds(lambda: replay(task.problem, steps))
     return {**row, "status": "ok", "robots": figures["robots"], "plan_length": figures["plan_length"],
@@ -95,21 +104,23 @@ def measure(name: str, family: str, gs: int, path: Path, packs: tuple[str, ...],
 
 
 def table(rows: list[dict]) -> str:
-    head = ("task", "robots", "plan", "makespan", "ratio", "util.", "widest", "plan s", "schedule s", "replay s", "x")
+    head = ("task", "robots", "plan", "makespan", "ratio", "unpipelined makespan", "util.", "widest", "plan s",
+            "schedule s", "replay s", "x")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         if r["status"] != "ok":
             lines.append(f"| {r['task']} | {r['status']} |" + " |" * (len(head) - 2))
             continue
+        before = r.get("unpipelined_makespan", "")
         lines.append(f"| {r['task']} | {r['robots']} | {r['plan_length']} | {r['makespan']} | {r['ratio']:.2f} | "
-                     f"{r['utilisation']:.2f} | {r['max_parallel']} | {r['plan_s']} | {r['schedule_s']} | "
+                     f"{before} | {r['utilisation']:.2f} | {r['max_parallel']} | {r['plan_s']} | {r['schedule_s']} | "
                      f"{r['replay_s']} | {r['schedule_vs_replay']} |")
     return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--planner", default="fd", choices=sorted(PLANNERS))
+    parser.add_argument("--planner", default="assembly", choices=sorted(PLANNERS))
     parser.add_argument("--sizes", type=int, nargs="*", default=[30, 40, 50, 60])
     parser.add_argument("--time-limit", type=float, default=300)
     parser.add_argument("--only", nargs="+", default=None, metavar="PATTERN",
@@ -136,7 +147,12 @@ def main() -> None:
     big = [r for r in rows if r["status"] == "ok" and r["robots"] >= 10]
     if big:
         print(f"median makespan ratio with 10 or more robots: {statistics.median(r['ratio'] for r in big):.2f} "
-              f"over {len(big)} tasks (target <= 0.50)")
+              f"over {len(big)} tasks (target <= 0.50); above 0.50: "
+              f"{', '.join(r['task'] for r in big if r['ratio'] > 0.5) or 'none'}")
+    gains = [r["pipeline_gain"] for r in rows if r.get("pipeline_gain")]
+    if gains:
+        print(f"pipelining: median unpipelined / pipelined makespan {statistics.median(gains):.3f} "
+              f"(max {max(gains):.3f}) over {len(gains)} tasks")
     print(f"wrote {out}")
 
 

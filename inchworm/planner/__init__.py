@@ -39,6 +39,7 @@ class PlanOptions:
     fd_alias: str | None = None  # a Fast Downward alias, passed as it is (instead of search)
     fd_search: str | None = None  # a Fast Downward search string, passed as it is (instead of search)
     started: float | None = None  # time.monotonic() when the command began: the time limit counts from it
+    pipeline: bool = True  # the assembly planner re-times its deliveries for a short parallel schedule
 
     def remaining(self, start: float | None = None) -> float | None:
         """The wall-clock seconds left of ``time_limit`` since ``start`` (time.monotonic(); default ``started``)."""

@@ -44,11 +44,12 @@ def plan_assembly(task: Task, options: PlanOptions) -> Found:
     try:
         outcome = search(problem, moves, goals_of(problem, moves), deadline,
                          (lambda detail: progress.show("assembly planner", detail)) if options.progress else None)
-        progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
-        searched = time.monotonic() - start
-        budget = min(PIPELINE_SECONDS, PIPELINE_SHARE * searched + PIPELINE_MIN_SECONDS)
-        actions = pipelined(problem, moves, outcome.actions,
-                            time.monotonic() + budget if deadline is None else min(deadline, time.monotonic() + budget))
+        actions = outcome.actions
+        if options.pipeline:
+            progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
+            budget = min(PIPELINE_SECONDS, PIPELINE_SHARE * (time.monotonic() - start) + PIPELINE_MIN_SECONDS)
+            until = time.monotonic() + budget
+            actions = pipelined(problem, moves, actions, until if deadline is None else min(deadline, until))
     finally:
         progress.done()
     steps = name_steps(task.actions, task.variant, problem, actions)
