@@ -91,7 +91,8 @@ def distance_field(problem: Problem, sources: frozenset[Cell]) -> np.ndarray:
 
 def makers(moves: Moves, pose: Pose) -> list[GroundAction]:
     """The ground placements whose mover ends at ``pose`` (wherever they may apply)."""
-    return [GroundAction(s, sub(pose.origin, pose_of(s.after).origin)) for s in moves.placements[pose.axis]]
+    return [GroundAction(s, sub(pose.origin, pose_of(s.after).origin))
+            for schemas in moves.placements for s in schemas if pose_of(s.after).axis == pose.axis]
 
 
 def achiever_cells(problem: Problem, moves: Moves, pose: Pose) -> frozenset[Cell]:

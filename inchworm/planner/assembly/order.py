@@ -84,6 +84,20 @@ class Build:
 
 
 @dataclass(frozen=True)
+class Options:
+    """What one more delivery can do from a build: its transit paths and every placement along them."""
+
+    paths: Paths
+    placements: tuple[tuple[Pose | None, GroundAction], ...]  # (the pose it is made from, the action)
+
+    @staticmethod
+    def of(problem: Problem, moves: Moves, build: Build) -> Options:
+        occupancy = build.occupancy()
+        paths = shortest_paths(problem, moves, occupancy)
+        return Options(paths, tuple(placements(problem, moves, paths, occupancy)))
+
+
+@dataclass(frozen=True)
 class Outcome:
     actions: list[GroundAction]
     delivered: int
@@ -122,16 +136,22 @@ def frontier_distances(goals: Goals, poses: Iterable[Pose], known: tuple[int, ..
     return tuple(found)
 
 
-def ridden_chain(goals: Goals, build: Build, paths: Paths) -> int:
-    """The shortest scaffold from a structure robot that transit robots can get onto (or the rails)."""
+def placed_chain(goals: Goals, build: Build, options: Options) -> int:
+    """The scaffold still needed, one placement looked ahead: 0 when a delivery now can satisfy a missing
+    part, else one more than the shortest chain behind a robot that a delivery now can place."""
     if goals.chains is None:
         return 0
-    if not paths.depth:
-        return FAR
-    riding = {c for pose in paths.poses() for c in pose.cells()}
-    ridden = [r.pose for r in build.robots
-              if r.structure and any(n in riding for c in r.cells for n in neighbours(c))]
-    return goals.chains.gap([None] + ridden)
+    best = FAR
+    for _, action in options.placements:
+        pose = pose_of(action.after)
+        if _blocks_goal(goals, build.missing, pose):
+            continue
+        if _satisfies(goals, build.missing, pose, action.after):
+            return 0
+        best = min(best, 1 + goals.chains.gap([pose]))
+    if any(_parks(goals, build.missing, pose) for pose in options.paths.poses()):
+        return 0
+    return best
 
 
 def _root(problem: Problem, goals: Goals) -> Build:
@@ -152,6 +172,10 @@ def _blocks_goal(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
         if part.pose is not None and part.pose != pose and not cells.isdisjoint(part.cells):
             return True
     return False
+
+
+def _satisfies(goals: Goals, missing: frozenset[int], pose: Pose, cells: tuple[Cell, ...]) -> bool:
+    return any(goals.parts[i].satisfied(frozenset(cells), frozenset((pose,))) for i in missing)
 
 
 def _parks(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
@@ -190,11 +214,12 @@ def _estimate(problem: Problem, moves: Moves, goals: Goals, build: Build, paths:
     return frontier_distances(goals, opened, build.distances), chain
 
 
-def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, paths: Paths) -> list[Build]:
+def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
     """Every structure one more delivery makes, the shortest delivery kept for each."""
     occupancy = build.occupancy()
     name = f"d{build.delivered + 1}"
     best: dict[tuple[Pose, bool], tuple[Robot, Pose | None, GroundAction | None, int]] = {}
+    paths = options.paths
 
     def offer(robot: Robot, pose: Pose | None, last: GroundAction | None) -> None:
         key = (robot.pose, robot.structure)
@@ -203,7 +228,7 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, paths
         if known is None or length < known[3]:
             best[key] = (robot, pose, last, length)
 
-    for pose, action in placements(problem, moves, paths, occupancy):
+    for pose, action in options.placements:
         if not _blocks_goal(goals, build.missing, pose_of(action.after)):
             offer(Robot(name, action.after, True), pose, action)
     for pose in paths.poses():
@@ -236,11 +261,11 @@ class Clock:
             self.report(f"{self.placed} robots placed in the best structure, {self.explored} structures explored")
 
 
-def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build) -> tuple[Build, Paths]:
-    """The build with its exact transit paths, frontier distances and scaffold length."""
-    paths = shortest_paths(problem, moves, build.occupancy())
-    return replace(build, distances=frontier_distances(goals, paths.poses()),
-                   chain=ridden_chain(goals, build, paths)), paths
+def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build) -> tuple[Build, Options]:
+    """The build with its exact frontier distances and scaffold length, and what it offers the next delivery."""
+    options = Options.of(problem, moves, build)
+    return replace(build, distances=frontier_distances(goals, options.paths.poses()),
+                   chain=placed_chain(goals, build, options)), options
 
 
 Estimate = Callable[[Build], float]
@@ -257,18 +282,18 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
     value is worse than the estimate.
     """
     tie = itertools.count()
-    frontier: list[tuple[float, int, int, Build, Paths | None]] = [(0.0, 0, next(tie), start, None)]
+    frontier: list[tuple[float, int, int, Build, Options | None]] = [(0.0, 0, next(tie), start, None)]
     seen: dict[frozenset, int] = {start.key: start.steps}
     expanded = 0
     while frontier:
-        h, _, _, build, paths = heapq.heappop(frontier)
+        h, _, _, build, options = heapq.heappop(frontier)
         if seen.get(build.key, -1) < build.steps:
             continue
-        if paths is None:
-            build, paths = evaluated(problem, moves, goals, build)
+        if options is None:
+            build, options = evaluated(problem, moves, goals, build)
             exact = estimate(build)
             if exact > h + 1e-9:
-                heapq.heappush(frontier, (exact, build.steps, next(tie), build, paths))
+                heapq.heappush(frontier, (exact, build.steps, next(tie), build, options))
                 continue
         clock.tick(build)
         clock.placed = max(clock.placed, build.delivered)
@@ -277,7 +302,7 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             if budget is not None and expanded > budget:
                 return None
             continue
-        children = [c for c in successors(problem, moves, goals, build, paths)
+        children = [c for c in successors(problem, moves, goals, build, options)
                     if c.delivered + robots_needed(goals, c.missing) <= problem.robots
                     and (bound is None or c.steps < bound)]
         done = [c for c in children if reached(c)]
