@@ -18,6 +18,7 @@ import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -87,14 +88,20 @@ class Build:
 class Options:
     """What one more delivery can do from a build: its transit paths and every placement along them."""
 
+    problem: Problem
+    moves: Moves
+    occupancy: dict[Cell, Robot]
     paths: Paths
-    placements: tuple[tuple[Pose | None, GroundAction], ...]  # (the pose it is made from, the action)
 
     @staticmethod
     def of(problem: Problem, moves: Moves, build: Build) -> Options:
         occupancy = build.occupancy()
-        paths = shortest_paths(problem, moves, occupancy)
-        return Options(paths, tuple(placements(problem, moves, paths, occupancy)))
+        return Options(problem, moves, occupancy, shortest_paths(problem, moves, occupancy))
+
+    @cached_property
+    def placements(self) -> tuple[tuple[Pose | None, GroundAction], ...]:
+        """(the pose it is made from, the action), computed when first asked for."""
+        return tuple(placements(self.problem, self.moves, self.paths, self.occupancy))
 
 
 @dataclass(frozen=True)
@@ -141,15 +148,16 @@ def placed_chain(goals: Goals, build: Build, options: Options) -> int:
     part, else one more than the shortest chain behind a robot that a delivery now can place."""
     if goals.chains is None:
         return 0
+    wanted = Wanted.of(goals, build.missing)
     best = FAR
     for _, action in options.placements:
         pose = pose_of(action.after)
-        if _blocks_goal(goals, build.missing, pose):
+        if wanted.blocks(pose):
             continue
-        if _satisfies(goals, build.missing, pose, action.after):
+        if wanted.parked(pose):
             return 0
         best = min(best, 1 + goals.chains.gap([pose]))
-    if any(_parks(goals, build.missing, pose) for pose in options.paths.poses()):
+    if any(wanted.parked(pose) for pose in options.paths.poses()):
         return 0
     return best
 
@@ -164,25 +172,35 @@ def _root(problem: Problem, goals: Goals) -> Build:
     return Build(robots, frozenset((r.pose, True) for r in robots), 0, 0, far, missing, chain)
 
 
-def _blocks_goal(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
-    """True when a robot at ``pose`` would overlap a missing goal pose it is not (structure never moves)."""
-    cells = set(pose.cells())
-    for i in missing:
-        part = goals.parts[i]
-        if part.pose is not None and part.pose != pose and not cells.isdisjoint(part.cells):
-            return True
-    return False
+@dataclass(frozen=True)
+class Wanted:
+    """A build's missing goal parts as lookups: what a robot at a pose satisfies, and what it would block."""
 
+    cells: frozenset[Cell]  # where a connector satisfies a missing cell or reach part
+    poses: frozenset[Pose]  # missing goal poses
+    covering: dict[Cell, frozenset[Pose]]  # the missing goal poses over each cell
 
-def _satisfies(goals: Goals, missing: frozenset[int], pose: Pose, cells: tuple[Cell, ...]) -> bool:
-    return any(goals.parts[i].satisfied(frozenset(cells), frozenset((pose,))) for i in missing)
+    @staticmethod
+    def of(goals: Goals, missing: frozenset[int]) -> Wanted:
+        cells: set[Cell] = set()
+        covering: dict[Cell, set[Pose]] = {}
+        for i in missing:
+            part = goals.parts[i]
+            if part.pose is None:
+                cells.update(part.cells)
+            else:
+                for cell in part.cells:
+                    covering.setdefault(cell, set()).add(part.pose)
+        return Wanted(frozenset(cells), frozenset(p for ps in covering.values() for p in ps),
+                      {c: frozenset(ps) for c, ps in covering.items()})
 
+    def parked(self, pose: Pose) -> bool:
+        """True when a robot at ``pose`` satisfies a missing part (a transit robot stays only where it does)."""
+        return pose in self.poses or any(c in self.cells for c in pose.cells())
 
-def _parks(goals: Goals, missing: frozenset[int], pose: Pose) -> bool:
-    """A transit robot stays at ``pose`` only where that satisfies a missing goal part."""
-    cells = set(pose.cells())
-    return any(goals.parts[i].pose == pose if goals.parts[i].pose is not None
-               else not goals.parts[i].cells.isdisjoint(cells) for i in missing)
+    def blocks(self, pose: Pose) -> bool:
+        """True when a robot at ``pose`` would overlap a missing goal pose it is not (structure never moves)."""
+        return any(c in self.covering and self.covering[c] != {pose} for c in pose.cells())
 
 
 def _child(goals: Goals, parent: Build, robot: Robot, delivery: Delivery,
@@ -220,6 +238,7 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, optio
     name = f"d{build.delivered + 1}"
     best: dict[tuple[Pose, bool], tuple[Robot, Pose | None, GroundAction | None, int]] = {}
     paths = options.paths
+    wanted = Wanted.of(goals, build.missing)
 
     def offer(robot: Robot, pose: Pose | None, last: GroundAction | None) -> None:
         key = (robot.pose, robot.structure)
@@ -229,10 +248,10 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, optio
             best[key] = (robot, pose, last, length)
 
     for pose, action in options.placements:
-        if not _blocks_goal(goals, build.missing, pose_of(action.after)):
+        if not wanted.blocks(pose_of(action.after)):
             offer(Robot(name, action.after, True), pose, action)
     for pose in paths.poses():
-        if _parks(goals, build.missing, pose) and not _blocks_goal(goals, build.missing, pose):
+        if wanted.parked(pose) and not wanted.blocks(pose):
             offer(Robot(name, pose.cells(), False), pose, None)
     return [_child(goals, build, robot, Delivery.along(paths, pose, last),
                    *_estimate(problem, moves, goals, build, paths, occupancy, robot))
@@ -261,11 +280,13 @@ class Clock:
             self.report(f"{self.placed} robots placed in the best structure, {self.explored} structures explored")
 
 
-def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build) -> tuple[Build, Options]:
-    """The build with its exact frontier distances and scaffold length, and what it offers the next delivery."""
+def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build,
+              chained: bool = True) -> tuple[Build, Options]:
+    """The build with its exact frontier distances and (when ``chained``) scaffold length, and what it offers
+    the next delivery."""
     options = Options.of(problem, moves, build)
-    return replace(build, distances=frontier_distances(goals, options.paths.poses()),
-                   chain=placed_chain(goals, build, options)), options
+    chain = placed_chain(goals, build, options) if chained else build.chain
+    return replace(build, distances=frontier_distances(goals, options.paths.poses()), chain=chain), options
 
 
 Estimate = Callable[[Build], float]
@@ -273,9 +294,10 @@ Estimate = Callable[[Build], float]
 
 def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estimate: Estimate,
                reached: Callable[[Build], bool], clock: Clock, budget: int | None = None,
-               bound: int | None = None) -> Build | None:
+               bound: int | None = None, chained: bool = True) -> Build | None:
     """Greedy best-first from ``start`` until a build ``reached`` accepts; None when exhausted or over ``budget``.
-    With a ``bound``, builds of that many steps or more are left out.
+    With a ``bound``, builds of that many steps or more are left out; ``chained`` says whether ``estimate``
+    reads the scaffold chain (it costs every placement of each build evaluated).
 
     Children are queued under an estimate of their heuristic; a build's transit paths are
     computed exactly when it is first taken from the queue, and it goes back when the exact
@@ -290,7 +312,7 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
         if seen.get(build.key, -1) < build.steps:
             continue
         if options is None:
-            build, options = evaluated(problem, moves, goals, build)
+            build, options = evaluated(problem, moves, goals, build, chained)
             exact = estimate(build)
             if exact > h + 1e-9:
                 heapq.heappush(frontier, (exact, build.steps, next(tie), build, options))
@@ -344,9 +366,10 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
     def place(build: Build, group: int) -> Build | None:
         members = goals.groups[group].parts
         return best_first(problem, moves, goals, build, focused(goals, group),
-                          lambda b: not any(i in b.missing for i in members), clock, SUBGOAL_BUDGET)
+                          lambda b: not any(i in b.missing for i in members), clock, SUBGOAL_BUDGET,
+                          chained=False)
 
-    root, _ = evaluated(problem, moves, goals, root)
+    root, _ = evaluated(problem, moves, goals, root, False)
     stack: list[tuple[Build, list[int]]] = [(root, options(root))]
     while stack:
         build, untried = stack[-1]
@@ -357,7 +380,7 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
             continue
         found = place(build, untried.pop(0))
         if found is not None:
-            found, _ = evaluated(problem, moves, goals, found)
+            found, _ = evaluated(problem, moves, goals, found, False)
             stack.append((found, options(found)))
     return None
 
