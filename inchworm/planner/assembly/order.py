@@ -33,6 +33,7 @@ from inchworm.simulator import Robot, State, goal_reached, initial_state
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
 SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the serialized search goes back
+PROBE_BUDGET = 30  # expansions for a failed goal group at each earlier structure (a backjump), SUBGOAL_BUDGET in all
 STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter plan
 SHORTER_MIN_BUDGET = 50  # expansions the search for a shorter plan may always take
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
@@ -356,32 +357,56 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
 
     The next group is the lowest (when ``bottom_up``: structures stand on what is below
     them), then the nearest to what transit robots can reach. At most ``SUBGOAL_CHOICES``
-    groups are tried after each placement before going back; None when all fail.
+    groups are tried after each placement before going back; None when all fail. A group
+    that cannot be placed is usually cut off by an earlier placement (a post across the
+    rail to the next cube), so it is first tried, briefly, at each earlier structure from
+    the latest back: where it fits, the search jumps back there and places it first.
     """
     def options(build: Build) -> list[int]:
         level = (lambda g: goals.groups[g].floor) if bottom_up else (lambda g: 0)
         groups = sorted({goals.group_of[i] for i in build.missing}, key=lambda g: (level(g), build.distances[g]))
         return groups[:SUBGOAL_CHOICES]
 
-    def place(build: Build, group: int) -> Build | None:
+    def place(build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
         members = goals.groups[group].parts
         return best_first(problem, moves, goals, build, focused(goals, group),
-                          lambda b: not any(i in b.missing for i in members), clock, SUBGOAL_BUDGET,
-                          chained=False)
+                          lambda b: not any(i in b.missing for i in members), clock, budget, chained=False)
+
+    def push(level: int, group: int, found: Build) -> None:
+        del stack[level + 1:]
+        stack[level][2].add(group)
+        found, _ = evaluated(problem, moves, goals, found, False)
+        stack.append((found, options(found), set()))
 
     root, _ = evaluated(problem, moves, goals, root, False)
-    stack: list[tuple[Build, list[int]]] = [(root, options(root))]
+    stack: list[tuple[Build, list[int], set[int]]] = [(root, options(root), set())]  # build, to try, tried
     while stack:
-        build, untried = stack[-1]
+        build, untried, tried = stack[-1]
         if not build.missing:
             return build if _done(problem, build) else None
         if not untried:
             stack.pop()
             continue
-        found = place(build, untried.pop(0))
+        group = untried.pop(0)
+        if group in tried:
+            continue
+        found = place(build, group)
         if found is not None:
-            found, _ = evaluated(problem, moves, goals, found, False)
-            stack.append((found, options(found)))
+            push(len(stack) - 1, group, found)
+            continue
+        tried.add(group)
+        spent = 0
+        for level in range(len(stack) - 2, -1, -1):
+            if spent >= SUBGOAL_BUDGET:
+                break
+            if group in stack[level][2]:
+                continue
+            before = clock.explored
+            found = place(stack[level][0], group, PROBE_BUDGET)
+            spent += clock.explored - before
+            if found is not None:
+                push(level, group, found)
+                break
     return None
 
 
