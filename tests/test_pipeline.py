@@ -15,7 +15,7 @@ from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import (
-    Leg, Site, _sites, deliveries, earliest_trip, pipelined, ready, transit_graph,
+    Leg, Site, _sites, best_order, deliver, deliveries, earliest_trip, pipelined, ready, transit_graph,
 )
 from inchworm.planner.assembly.transit import Moves
 from inchworm.simulator import Step, initial_state, replay
@@ -113,7 +113,7 @@ def test_each_trip_is_the_earliest_finishing_of_all_shortest_trips(tmp_path):
 
 def test_the_plan_is_never_longer_and_the_simulator_accepts_it(cube):
     task, moves, actions = cube
-    plan = pipelined(task.problem, moves, actions, time.monotonic() + 30)
+    plan = pipelined(task.problem, moves, actions, time.monotonic() + 30).actions
     assert len(plan) <= len(actions)
     assert makespan(plan) <= makespan(actions)
     assert replay(task.problem, [Step(a) for a in plan]).ok
@@ -137,14 +137,37 @@ def test_a_delivery_put_late_is_moved_back_and_the_makespan_shrinks(cube):
         if worse is not None:
             break
     assert worse is not None and replay(task.problem, [Step(a) for a in worse]).ok
-    better = pipelined(task.problem, moves, worse, time.monotonic() + 60)
+    better = pipelined(task.problem, moves, worse, time.monotonic() + 60).actions
     assert makespan(better) < makespan(worse) and len(better) <= len(worse)
     assert replay(task.problem, [Step(a) for a in better]).ok
 
 
+def test_branch_and_bound_finds_the_best_of_every_delivery_order(cube):
+    task, moves, actions = cube
+    legs = [Leg.of(d) for d in deliveries(actions)]
+    every: list[tuple[int, int]] = []
+
+    def orders(site, left):
+        if not left:
+            every.append((site.makespan, len(site.plan)))
+        for k in left:
+            following = site.copy()
+            if deliver(task.problem, moves, following, legs[k], len(legs) - len(left) + 1):
+                orders(following, [i for i in left if i != k])
+
+    orders(root(task.problem), list(range(len(legs))))
+    assert len(every) > 1
+    first = _sites(task.problem, moves, legs, root(task.problem))[-1]
+    best, finished = best_order(task.problem, moves, legs, root(task.problem), first, 10**6, time.monotonic() + 60)
+    assert finished and (best.makespan, len(best.plan)) == min(every)
+    piped = pipelined(task.problem, moves, actions, time.monotonic() + 60)
+    assert piped.optimal and piped.makespan == min(m for m, n in every if n <= len(actions))
+
+
 def test_no_time_left_gives_the_plan_back_unchanged(cube):
     task, moves, actions = cube
-    assert pipelined(task.problem, moves, actions, time.monotonic() - 1) == list(actions)
+    piped = pipelined(task.problem, moves, actions, time.monotonic() - 1)
+    assert piped.actions == list(actions) and not piped.optimal
 
 
 def test_the_planner_pipelines_what_it_returns(cube):
@@ -153,6 +176,7 @@ def test_the_planner_pipelines_what_it_returns(cube):
     task, _, actions = cube
     result = task.plan(planner="assembly", time_limit=120)
     schedule = task.schedule(result)
+    assert f"makespan {schedule.makespan}, no delivery order shorter" in result.detail
     assert schedule.plan_length <= len(actions)
     assert schedule.makespan <= makespan(actions)
 

@@ -44,16 +44,18 @@ def plan_assembly(task: Task, options: PlanOptions) -> Found:
     try:
         outcome = search(problem, moves, goals_of(problem, moves), deadline,
                          (lambda detail: progress.show("assembly planner", detail)) if options.progress else None)
-        actions = outcome.actions
+        actions, timing = outcome.actions, ""
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
             budget = min(PIPELINE_SECONDS, PIPELINE_SHARE * (time.monotonic() - start) + PIPELINE_MIN_SECONDS)
             until = time.monotonic() + budget
-            actions = pipelined(problem, moves, actions, until if deadline is None else min(deadline, until))
+            piped = pipelined(problem, moves, actions, until if deadline is None else min(deadline, until))
+            actions = piped.actions
+            timing = f"; makespan {piped.makespan}" + (", no delivery order shorter" if piped.optimal else "")
     finally:
         progress.done()
     steps = name_steps(task.actions, task.variant, problem, actions)
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",
                  f"the assembly planner in {seconds:.2f} s ({outcome.delivered} robots delivered, "
-                 f"{outcome.explored} structures explored)")
+                 f"{outcome.explored} structures explored{timing})")

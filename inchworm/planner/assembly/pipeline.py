@@ -17,7 +17,7 @@ import time
 from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import nullcontext
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from inchworm.model.geometry import Cell, Pose, pose_of
@@ -191,16 +191,24 @@ def _score(site: Site) -> tuple[int, int]:
     return site.makespan, len(site.plan)
 
 
-def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], deadline: float) -> list[GroundAction]:
-    """The plan's deliveries re-timed for the schedule: each robot's path re-chosen to finish earliest,
-    then, until ``deadline``, single deliveries moved earlier or later where that shortens the makespan
-    (first improvement). Never longer than ``actions``, which come back unchanged when time runs out
-    first or nothing is gained."""
+@dataclass(frozen=True)
+class Pipelined:
+    actions: list[GroundAction]
+    makespan: int
+    optimal: bool  # no order of the deliveries, each on its earliest shortest trip, has a shorter makespan
+
+
+def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], deadline: float) -> Pipelined:
+    """The plan's deliveries re-timed for the schedule until ``deadline``: each robot's path re-chosen to
+    finish earliest; single deliveries moved earlier or later where that shortens the makespan (first
+    improvement); then a branch and bound over every order of the deliveries. Never longer than
+    ``actions``, which come back unchanged when time runs out first or nothing is gained."""
+    original = Pipelined(list(actions), max(asap_times([Step(a) for a in actions]), default=0), False)
     legs = [Leg.of(d) for d in deliveries(actions)]
     root = Site({cell: robot for robot in initial_state(problem).robots for cell in robot.cells}, {})
     sites = _sites(problem, moves, legs, root, deadline=deadline)
     if not sites:
-        return list(actions)
+        return original
     improved = True
     while improved and time.monotonic() < deadline:
         improved = False
@@ -214,10 +222,43 @@ def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], d
             if tail is not None and len(tail[-1].plan) <= len(actions) and _score(tail[-1]) < _score(sites[-1]):
                 legs, sites, improved = order, sites[:first] + tail, True
                 break
-    best = sites[-1]
-    if len(best.plan) > len(actions) or _score(best) >= (max(asap_times([Step(a) for a in actions]), default=0), len(actions)):
-        return list(actions)
-    return _accepted(problem, best.plan, actions)
+    best, optimal = best_order(problem, moves, legs, root, sites[-1], len(actions), deadline)
+    if len(best.plan) > len(actions) or _score(best) >= (original.makespan, len(actions)):
+        return replace(original, optimal=optimal)
+    plan = _accepted(problem, best.plan, actions)
+    return Pipelined(plan, best.makespan, optimal) if plan is best.plan else original
+
+
+def best_order(problem: Problem, moves: Moves, legs: Sequence[Leg], root: Site, best: Site, longest: int,
+               deadline: float) -> tuple[Site, bool]:
+    """Depth first over the orders of ``legs``, each delivery on its earliest trip, keeping the shortest
+    schedule (then plan) no longer than ``longest`` steps; True when every order was ruled out by the deadline.
+
+    A prefix's makespan and length only grow as deliveries are added, so a prefix no better than the
+    best complete order is cut.
+    """
+    found = best
+
+    def worse(site: Site) -> bool:
+        return len(site.plan) > longest or _score(site) >= _score(found)
+
+    def extend(site: Site, left: tuple[int, ...]) -> bool:
+        nonlocal found
+        if not left:
+            if _score(site) < _score(found):
+                found = site
+            return True
+        for k in left:
+            if time.monotonic() > deadline:
+                return False
+            following = site.copy()
+            if deliver(problem, moves, following, legs[k], len(legs) - len(left) + 1) and not worse(following):
+                if not extend(following, tuple(i for i in left if i != k)):
+                    return False
+        return True
+
+    finished = extend(root, tuple(range(len(legs))))
+    return found, finished
 
 
 def _moves(count: int) -> Iterator[tuple[int, int]]:
