@@ -158,7 +158,7 @@ def test_branch_and_bound_finds_the_best_of_every_delivery_order(cube):
     orders(root(task.problem), list(range(len(legs))))
     assert len(every) > 1
     first = _sites(task.problem, moves, legs, root(task.problem))[-1]
-    best, finished = best_order(task.problem, moves, legs, root(task.problem), first, 10**6, time.monotonic() + 60)
+    _, best, finished = best_order(task.problem, moves, legs, root(task.problem), first, 10**6, time.monotonic() + 60)
     assert finished and (best.makespan, len(best.plan)) == min(every)
     piped = pipelined(task.problem, moves, actions, time.monotonic() + 60)
     assert piped.optimal and piped.makespan == min(m for m, n in every if n <= len(actions))
@@ -176,7 +176,7 @@ def test_the_planner_pipelines_what_it_returns(cube):
     task, _, actions = cube
     result = task.plan(planner="assembly", time_limit=120)
     schedule = task.schedule(result)
-    assert f"makespan {schedule.makespan}, no delivery order shorter" in result.detail
+    assert f"makespan {schedule.makespan}" in result.detail
     assert schedule.plan_length <= len(actions)
     assert schedule.makespan <= makespan(actions)
 

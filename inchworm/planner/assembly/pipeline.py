@@ -7,8 +7,9 @@ picks, among a robot's shortest paths to the pose it places itself from, the one
 step comes earliest: a step's time only grows with the time its robot is ready, so one pass
 over the shortest-path layers finds it exactly. ``pipelined`` then moves single deliveries
 earlier or later in the order where every robot can still make its trip and the makespan
-shrinks. The plan is never made longer; each delivery is checked over the structure it
-meets, and the simulator replays the result like any plan. See docs/schedules.md.
+shrinks, and ``best_order`` runs a branch and bound over every order in the time left. The
+plan is never made longer; each delivery is checked over the structure it meets, and the
+simulator replays the result like any plan. See docs/schedules.md.
 """
 
 from __future__ import annotations
@@ -47,9 +48,9 @@ def ready(latest: Latest, action: GroundAction, after: int = 0) -> int:
     return 1 + max(after, max((latest.get(c, 0) for c in footprint(Step(action))), default=0))
 
 
-def record(latest: Latest, action: GroundAction, time: int) -> None:
+def record(latest: Latest, action: GroundAction, at: int) -> None:
     for cell in footprint(Step(action)):
-        latest[cell] = time
+        latest[cell] = at
 
 
 def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
@@ -97,9 +98,9 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
     label: dict[Pose, tuple[int, GroundAction, Pose | None]] = {}  # earliest time, the step, the pose before
     layer: set[Pose] = set()
     for action in starts:
-        pose, time = pose_of(action.after), ready(latest, action)
-        if 1 + togo[pose] == length and (pose not in label or time < label[pose][0]):
-            label[pose] = (time, action, None)
+        pose, at = pose_of(action.after), ready(latest, action)
+        if 1 + togo[pose] == length and (pose not in label or at < label[pose][0]):
+            label[pose] = (at, action, None)
             layer.add(pose)
     for steps in range(1, length):
         following: set[Pose] = set()
@@ -108,9 +109,9 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
                 reached = pose_of(action.after)
                 if togo.get(reached) != length - steps - 1:
                     continue
-                time = ready(latest, action, label[pose][0])
-                if reached not in following or time < label[reached][0]:
-                    label[reached] = (time, action, pose)
+                at = ready(latest, action, label[pose][0])
+                if reached not in following or at < label[reached][0]:
+                    label[reached] = (at, action, pose)
                     following.add(reached)
         layer = following
     trip: list[GroundAction] = []
@@ -162,12 +163,12 @@ def deliver(problem: Problem, moves: Moves, site: Site, leg: Leg, number: int) -
         with carrying(leg.goal, site.occupancy) if leg.goal is not None else nullcontext(site.occupancy) as view:
             if not applies(problem, leg.last, view):
                 return False
-    time = 0
+    at = 0
     for action in trip + ([leg.last] if leg.last is not None else []):
-        time = ready(site.latest, action, time)
-        record(site.latest, action, time)
+        at = ready(site.latest, action, at)
+        record(site.latest, action, at)
         site.plan.append(action)
-    site.makespan = max(site.makespan, time)
+    site.makespan = max(site.makespan, at)
     robot = Robot(f"p{number}", *leg.robot)
     for cell in robot.cells:
         site.occupancy[cell] = robot
@@ -200,8 +201,8 @@ class Pipelined:
 
 def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], deadline: float) -> Pipelined:
     """The plan's deliveries re-timed for the schedule until ``deadline``: each robot's path re-chosen to
-    finish earliest; single deliveries moved earlier or later where that shortens the makespan (first
-    improvement); then a branch and bound over every order of the deliveries. Never longer than
+    finish earliest; a branch and bound over every order of the deliveries in half the time; when that
+    does not finish, single deliveries moved where that shortens the makespan. Never longer than
     ``actions``, which come back unchanged when time runs out first or nothing is gained."""
     original = Pipelined(list(actions), max(asap_times([Step(a) for a in actions]), default=0), False)
     legs = [Leg.of(d) for d in deliveries(actions)]
@@ -209,7 +210,21 @@ def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], d
     sites = _sites(problem, moves, legs, root, deadline=deadline)
     if not sites:
         return original
-    improved = True
+    now = time.monotonic()
+    legs, best, optimal = best_order(problem, moves, legs, root, sites[-1], len(actions), now + (deadline - now) / 2)
+    if not optimal:
+        sites = _sites(problem, moves, legs, root, deadline=deadline) or [best]
+        best = _climbed(problem, moves, legs, root, sites, len(actions), deadline)
+    if len(best.plan) > len(actions) or _score(best) >= (original.makespan, len(actions)):
+        return replace(original, optimal=optimal)
+    plan = _accepted(problem, best.plan, actions)
+    return Pipelined(plan, best.makespan, optimal) if plan is best.plan else original
+
+
+def _climbed(problem: Problem, moves: Moves, legs: list[Leg], root: Site, sites: list[Site], longest: int,
+             deadline: float) -> Site:
+    """First-improvement hill climbing from ``legs`` (``sites`` after each): one delivery moved at a time."""
+    improved = len(sites) == len(legs)
     while improved and time.monotonic() < deadline:
         improved = False
         for i, j in _moves(len(legs)):
@@ -219,46 +234,44 @@ def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], d
             order.insert(i, order.pop(j))
             first = min(i, j)
             tail = _sites(problem, moves, order, sites[first - 1] if first else root, first, deadline)
-            if tail is not None and len(tail[-1].plan) <= len(actions) and _score(tail[-1]) < _score(sites[-1]):
+            if tail is not None and len(tail[-1].plan) <= longest and _score(tail[-1]) < _score(sites[-1]):
                 legs, sites, improved = order, sites[:first] + tail, True
                 break
-    best, optimal = best_order(problem, moves, legs, root, sites[-1], len(actions), deadline)
-    if len(best.plan) > len(actions) or _score(best) >= (original.makespan, len(actions)):
-        return replace(original, optimal=optimal)
-    plan = _accepted(problem, best.plan, actions)
-    return Pipelined(plan, best.makespan, optimal) if plan is best.plan else original
+    return sites[-1]
 
 
 def best_order(problem: Problem, moves: Moves, legs: Sequence[Leg], root: Site, best: Site, longest: int,
-               deadline: float) -> tuple[Site, bool]:
-    """Depth first over the orders of ``legs``, each delivery on its earliest trip, keeping the shortest
-    schedule (then plan) no longer than ``longest`` steps; True when every order was ruled out by the deadline.
+               deadline: float) -> tuple[list[Leg], Site, bool]:
+    """Depth first over the orders of ``legs``, each delivery on its earliest trip: the order with the
+    shortest schedule (then plan) of at most ``longest`` steps, better than ``best`` (else ``legs`` and
+    ``best``), and True when every order was ruled out before the deadline.
 
     A prefix's makespan and length only grow as deliveries are added, so a prefix no better than the
     best complete order is cut.
     """
-    found = best
+    found, order = best, list(legs)
 
     def worse(site: Site) -> bool:
         return len(site.plan) > longest or _score(site) >= _score(found)
 
-    def extend(site: Site, left: tuple[int, ...]) -> bool:
-        nonlocal found
-        if not left:
-            if _score(site) < _score(found):
-                found = site
+    def extend(site: Site, taken: tuple[int, ...]) -> bool:
+        nonlocal found, order
+        if len(taken) == len(legs):
+            found, order = site, [legs[k] for k in taken]
             return True
-        for k in left:
+        for k in range(len(legs)):
+            if k in taken:
+                continue
             if time.monotonic() > deadline:
                 return False
             following = site.copy()
-            if deliver(problem, moves, following, legs[k], len(legs) - len(left) + 1) and not worse(following):
-                if not extend(following, tuple(i for i in left if i != k)):
+            if deliver(problem, moves, following, legs[k], len(taken) + 1) and not worse(following):
+                if not extend(following, taken + (k,)):
                     return False
         return True
 
-    finished = extend(root, tuple(range(len(legs))))
-    return found, finished
+    finished = extend(root, ())
+    return order, found, finished
 
 
 def _moves(count: int) -> Iterator[tuple[int, int]]:
