@@ -23,11 +23,11 @@ from functools import cached_property
 import numpy as np
 
 from inchworm.errors import LimitError, NoPlanError
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, neighbours, pose_of
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
-from inchworm.planner.assembly.transit import Moves, Paths, lying, newly_reachable, placements, shortest_paths
+from inchworm.planner.assembly.transit import Moves, Paths, placements, shortest_paths
 from inchworm.simulator import Robot, State, goal_reached, initial_state
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
@@ -213,10 +213,10 @@ def _child(goals: Goals, parent: Build, robot: Robot, delivery: Delivery,
                  parent.delivered + 1, distances, missing, chain, parent, delivery)
 
 
-def _estimate(problem: Problem, moves: Moves, goals: Goals, build: Build, paths: Paths,
-              occupancy: dict[Cell, Robot], robot: Robot) -> tuple[tuple[int, ...], int]:
-    """The frontier distances and the scaffold once ``robot`` stands: the parent's, better where it opens
-    new transit poses (a robot nobody can get onto helps nothing).
+def _estimate(moves: Moves, goals: Goals, build: Build, robot: Robot) -> tuple[tuple[int, ...], int]:
+    """The frontier distances and the scaffold once ``robot`` stands, guessed before its paths are: the
+    parent's, or one move short of the robot's own cells where that is nearer (the exact values come when
+    the build is taken from the queue).
 
     FAR when it blocks every aperture (no robot could enter again).
     """
@@ -225,17 +225,13 @@ def _estimate(problem: Problem, moves: Moves, goals: Goals, build: Build, paths:
         return tuple(FAR for _ in goals.groups), FAR
     if not robot.structure:
         return build.distances, build.chain
-    with lying(occupancy, robot) as view:
-        opened = newly_reachable(problem, moves, paths, view, robot.cells)
-    if not opened:
-        return build.distances, build.chain
+    near = frontier_distances(goals, [robot.pose])
     chain = build.chain if goals.chains is None else min(build.chain, goals.chains.gap([robot.pose]))
-    return frontier_distances(goals, opened, build.distances), chain
+    return tuple(min(d, max(0, n - 1)) for d, n in zip(build.distances, near)), chain
 
 
-def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
+def successors(moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
     """Every structure one more delivery makes, the shortest delivery kept for each."""
-    occupancy = build.occupancy()
     name = f"d{build.delivered + 1}"
     best: dict[tuple[Pose, bool], tuple[Robot, Pose | None, GroundAction | None, int]] = {}
     paths = options.paths
@@ -255,7 +251,7 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, optio
         if wanted.parked(pose) and not wanted.blocks(pose):
             offer(Robot(name, pose.cells(), False), pose, None)
     return [_child(goals, build, robot, Delivery.along(paths, pose, last),
-                   *_estimate(problem, moves, goals, build, paths, occupancy, robot))
+                   *_estimate(moves, goals, build, robot))
             for robot, pose, last, _ in best.values()]
 
 
@@ -325,7 +321,7 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             if budget is not None and expanded > budget:
                 return None
             continue
-        children = [c for c in successors(problem, moves, goals, build, options)
+        children = [c for c in successors(moves, goals, build, options)
                     if c.delivered + robots_needed(goals, c.missing) <= problem.robots
                     and (bound is None or c.steps < bound)]
         done = [c for c in children if reached(c)]

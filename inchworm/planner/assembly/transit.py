@@ -12,9 +12,6 @@ from collections import deque
 from collections.abc import Collection, Iterator, Mapping
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
-from functools import cached_property
-
-import numpy as np
 
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction, Schema, ground
@@ -24,7 +21,6 @@ from inchworm.simulator.lattice import local_failure
 
 _WAITING = State((), ("next",))  # what an insertion's check needs: a robot waiting outside
 MOVER = "mover"
-NEW_POSES_HORIZON = 6  # moves explored past a new robot when estimating what it opens
 
 
 @dataclass(frozen=True)
@@ -34,9 +30,6 @@ class Moves:
     insertions: tuple[GroundAction, ...]
     transit: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
     placements: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
-    grip_schemas: tuple[Schema, ...]  # every (transit schema, offset it grips) pair, as three columns
-    grip_offsets: np.ndarray  # (n, 3)
-    grip_axes: np.ndarray  # (n,) the axis of the mover's pose
 
     @staticmethod
     def of(problem: Problem, schemas: tuple[Schema, ...]) -> Moves:
@@ -47,12 +40,7 @@ class Moves:
             if not schema.draws_robot:
                 by_axis.setdefault((schema.becomes_structure, pose_of(schema.before).axis), []).append(schema)
         role = lambda structure: tuple(tuple(by_axis.get((structure, a), ())) for a in range(3))  # noqa: E731
-        transit = role(False)
-        grips = [(schema, offset, axis) for axis in range(3) for schema in transit[axis]
-                 for offset in schema.grip_offsets()]
-        return Moves(insertions, transit, role(True), tuple(g[0] for g in grips),
-                     np.array([g[1] for g in grips], dtype=np.int64).reshape(-1, 3),
-                     np.array([g[2] for g in grips], dtype=np.int64))
+        return Moves(insertions, role(False), role(True))
 
 
 def applies(problem: Problem, action: GroundAction, occupancy: Mapping[Cell, Robot]) -> bool:
@@ -89,25 +77,12 @@ def carrying(pose: Pose, occupancy: dict[Cell, Robot]) -> AbstractContextManager
     return lying(occupancy, Robot(MOVER, pose.cells(), False))
 
 
-def blocked(pose: Pose, occupancy: Mapping[Cell, Robot]) -> bool:
-    return any(cell in occupancy for cell in pose.cells())
-
-
 @dataclass(frozen=True)
 class Paths:
     """Shortest transit paths from outside: how each reachable pose was first reached."""
 
     parent: dict[Pose, tuple[Pose | None, GroundAction]]  # an insertion's pose has no parent pose
     depth: dict[Pose, int]  # steps from outside, the insertion included
-    size: tuple[int, int, int]
-
-    @cached_property
-    def mask(self) -> np.ndarray:
-        """Reached poses as a flat mask indexed by ``pose_code``."""
-        mask = np.zeros(self.size[0] * self.size[1] * self.size[2] * 3, dtype=bool)
-        if self.depth:
-            mask[pose_codes(self.size, [p.origin for p in self.depth], [p.axis for p in self.depth])] = True
-        return mask
 
     def poses(self) -> Iterator[Pose]:
         """Reachable poses, nearest first."""
@@ -168,51 +143,7 @@ def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot])
             parent[pose], depth[pose] = (None, action), 1
             queue.append(pose)
     _explore(problem, moves, occupancy, queue, depth, parent)
-    return Paths(parent, depth, problem.size)
-
-
-def pose_codes(size: tuple[int, int, int], origins, axes) -> np.ndarray:
-    """One integer per pose: its origin's flat index in the grid, times three, plus its axis."""
-    origins = np.asarray(origins, dtype=np.int64).reshape(-1, 3)
-    return np.ravel_multi_index(tuple(origins.T), size) * 3 + np.asarray(axes, dtype=np.int64)
-
-
-def newly_reachable(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cell, Robot],
-                    cells: tuple[Cell, ...], horizon: int = NEW_POSES_HORIZON) -> list[Pose]:
-    """The poses a transit robot reaches once a new robot holds ``cells``: moves gripping them, then onward
-    for at most ``horizon`` more moves.
-
-    An estimate for the search's heuristic: poses the new robot blocks are not taken away.
-    """
-    depth: dict[Pose, int] = {}
-    queue: deque[Pose] = deque()
-    count = len(moves.grip_schemas)
-    origins = (np.asarray(cells, dtype=np.int64)[:, None, :] - moves.grip_offsets[None, :, :]).reshape(-1, 3)
-    axes = np.tile(moves.grip_axes, len(cells))
-    which = np.tile(np.arange(count), len(cells))
-    inside = np.all((origins >= 0) & (origins < np.array(problem.size)), axis=1)
-    origins, axes, which = origins[inside], axes[inside], which[inside]
-    hit = np.flatnonzero(paths.mask[pose_codes(problem.size, origins, axes)])
-    tried: set[tuple[int, Cell]] = set()
-    for k in hit:
-        origin = (int(origins[k, 0]), int(origins[k, 1]), int(origins[k, 2]))
-        schema = moves.grip_schemas[which[k]]
-        if (which[k], origin) in tried or not held(problem, schema, origin, occupancy):
-            continue
-        tried.add((which[k], origin))
-        before = Pose(origin, int(axes[k]))
-        if blocked(before, occupancy):
-            continue
-        action = GroundAction(schema, origin)
-        with carrying(before, occupancy) as view:
-            if not applies(problem, action, view):
-                continue
-        reached = pose_of(action.after)
-        if reached not in paths.depth and reached not in depth:
-            depth[reached] = 1
-            queue.append(reached)
-    _explore(problem, moves, occupancy, queue, depth, known=paths.depth, horizon=horizon)
-    return list(depth)
+    return Paths(parent, depth)
 
 
 def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cell, Robot]
