@@ -36,6 +36,7 @@ SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the seriali
 PROBE_BUDGET = 30  # expansions for a failed goal group at each earlier structure (a backjump), SUBGOAL_BUDGET in all
 STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter plan
 SHORTER_MIN_BUDGET = 50  # expansions the search for a shorter plan may always take
+SHORTER_SHARE = 4  # the search for a shorter plan takes at most 1/this of the expansions the first took
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 
 
@@ -430,12 +431,12 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
 
 
 def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Build, clock: Clock) -> Build | None:
-    """A second search that counts plan steps too, bounded by the plan found and by half the expansions
-    the first took; None when it finds nothing shorter in that effort or before the deadline."""
+    """A second search that counts plan steps too, bounded by the plan found and by a share of the
+    expansions the first took; None when it finds nothing shorter in that effort or before the deadline."""
     estimate = lambda b: heuristic(goals, b) + b.steps / STEPS_PER_ROBOT  # noqa: E731
     try:
         return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and _done(problem, b),
-                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // 2), bound=found.steps)
+                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // SHORTER_SHARE), bound=found.steps)
     except LimitError:
         return None
 
