@@ -89,11 +89,15 @@ def measure(name: str, family: str, gs: int, path: Path, packs: tuple[str, ...],
     assert checked.ok, checked.reason
     figures = schedule.summary()
     if planner != "fd" and result.planner == "assembly":
-        plain = task.plan(planner=planner, via="fdr", time_limit=time_limit, memory_limit=4000, pipeline=False)
-        before = task.schedule(plain).summary()
-        row |= {"unpipelined_plan_length": before["plan_length"], "unpipelined_makespan": before["makespan"],
-                "unpipelined_plan_s": round(plain.seconds, 2),
-                "pipeline_gain": round(before["makespan"] / figures["makespan"], 3)}
+        try:
+            plain = task.plan(planner=planner, via="fdr", time_limit=time_limit, memory_limit=4000, pipeline=False)
+        except InchwormError as error:
+            row["unpipelined_plan_s"] = type(error).__name__
+        else:
+            before = task.schedule(plain).summary()
+            row |= {"unpipelined_plan_length": before["plan_length"], "unpipelined_makespan": before["makespan"],
+                    "unpipelined_plan_s": round(plain.seconds, 2),
+                    "pipeline_gain": round(before["makespan"] / figures["makespan"], 3)}
     scheduling = median_seconds(lambda: schedule_plan(task.problem, steps))
     replaying = median_seconds(lambda: replay(task.problem, steps))
     return {**row, "status": "ok", "robots": figures["robots"], "plan_length": figures["plan_length"],
