@@ -299,21 +299,24 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
 
     Children are queued under an estimate of their heuristic; a build's transit paths are
     computed exactly when it is first taken from the queue, and it goes back when the exact
-    value is worse than the estimate.
+    value is worse than the estimate. Queued builds keep no paths (at GS 30-60 a thousand of
+    them passed 1 GiB); one that comes out again has them computed again.
     """
     tie = itertools.count()
-    frontier: list[tuple[float, int, int, Build, Options | None]] = [(0.0, 0, next(tie), start, None)]
+    frontier: list[tuple[float, int, int, Build, bool]] = [(0.0, 0, next(tie), start, False)]  # True: h is exact
     seen: dict[frozenset, int] = {start.key: start.steps}
     expanded = 0
     while frontier:
-        h, _, _, build, options = heapq.heappop(frontier)
+        h, _, _, build, exact = heapq.heappop(frontier)
         if seen.get(build.key, -1) < build.steps:
             continue
-        if options is None:
+        if exact:
+            options = Options.of(problem, moves, build)
+        else:
             build, options = evaluated(problem, moves, goals, build, chained)
-            exact = estimate(build)
-            if exact > h + 1e-9:
-                heapq.heappush(frontier, (exact, build.steps, next(tie), build, options))
+            value = estimate(build)
+            if value > h + 1e-9:
+                heapq.heappush(frontier, (value, build.steps, next(tie), build, True))
                 continue
         clock.tick(build)
         clock.placed = max(clock.placed, build.delivered)
@@ -332,7 +335,7 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             if seen.get(child.key, math.inf) <= child.steps:
                 continue
             seen[child.key] = child.steps
-            heapq.heappush(frontier, (estimate(child), child.steps, next(tie), child, None))
+            heapq.heappush(frontier, (estimate(child), child.steps, next(tie), child, False))
     return None
 
 
