@@ -19,9 +19,9 @@ from inchworm.planner.assembly.pipeline import pipelined
 from inchworm.planner.assembly.transit import Moves
 from inchworm.progress import Progress
 
-PIPELINE_SECONDS = 5.0  # at most this long re-timing the deliveries for the parallel schedule
-PIPELINE_SHARE = 0.5  # and at most half as long as the search took (plus the minimum)
-PIPELINE_MIN_SECONDS = 0.5
+PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the parallel schedule
+PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the minimum
+PIPELINE_MIN_SECONDS = 0.75
 
 if TYPE_CHECKING:
     from inchworm.planner import Found, PlanOptions
