@@ -35,7 +35,7 @@ SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
 SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the serialized search goes back
 PROBE_BUDGET = 30  # expansions for a failed goal group at each earlier structure (a backjump), SUBGOAL_BUDGET in all
 STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter plan
-SHORTER_MIN_BUDGET = 50  # expansions the search for a shorter plan may always take
+SHORTER_MIN_BUDGET = 100  # expansions the search for a shorter plan may always take
 SHORTER_SHARE = 4  # the search for a shorter plan takes at most 1/this of the expansions the first took
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 
