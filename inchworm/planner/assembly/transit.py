@@ -120,9 +120,15 @@ def _explore(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], queue
 
 def moves_from(problem: Problem, moves: Moves, pose: Pose, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
     """The transit moves a robot lying at ``pose`` can make over the robots in ``occupancy``."""
+    return _applicable(problem, moves.transit[pose.axis], pose, occupancy)
+
+
+def _applicable(problem: Problem, schemas: tuple[Schema, ...], pose: Pose,
+                occupancy: dict[Cell, Robot]) -> list[GroundAction]:
+    """The ground ``schemas`` a transit robot lying at ``pose`` can apply over the robots in ``occupancy``."""
     found = []
     with carrying(pose, occupancy) as view:
-        for schema in moves.transit[pose.axis]:
+        for schema in schemas:
             if held(problem, schema, pose.origin, view):
                 action = GroundAction(schema, pose.origin)
                 if applies(problem, action, view):
@@ -153,11 +159,4 @@ def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cel
         if action.schema.becomes_structure and applies(problem, action, occupancy):
             yield None, action
     for pose in paths.poses():
-        found = []
-        with carrying(pose, occupancy) as view:
-            for schema in moves.placements[pose.axis]:
-                if held(problem, schema, pose.origin, view):
-                    action = GroundAction(schema, pose.origin)
-                    if applies(problem, action, view):
-                        found.append(action)
-        yield from ((pose, action) for action in found)
+        yield from ((pose, action) for action in _applicable(problem, moves.placements[pose.axis], pose, occupancy))
