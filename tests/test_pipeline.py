@@ -15,11 +15,11 @@ from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import (
-    Leg, Site, _sites, best_order, deliver, deliveries, earliest_trip, pipelined, ready, transit_graph,
+    Leg, Site, _sites, best_order, deliver, deliveries, earliest_trip, pipelined, transit_graph,
 )
 from inchworm.planner.assembly.transit import Moves
 from inchworm.simulator import Step, initial_state, replay
-from inchworm.simulator.schedule import asap_times, footprint
+from inchworm.simulator.schedule import asap_times, footprint, ready
 
 PACKS = ("paper", "bridge")
 LADDER = """
@@ -59,7 +59,7 @@ def root(problem) -> Site:
 def finish(latest, trip, last) -> int:
     time_step = 0
     for action in list(trip) + ([last] if last is not None else []):
-        time_step = ready(latest, action, time_step)
+        time_step = ready(latest, Step(action), time_step)
     return time_step
 
 

@@ -50,15 +50,27 @@ def footprint(step: Step) -> frozenset:
     return reads(step) | writes(step)
 
 
+Latest = dict[Any, int]  # per footprint cell: the time step of the latest step that touched it
+
+
+def ready(latest: Latest, step: Step, after: int = 0) -> int:
+    """The ASAP time step of ``step``: one after the latest step its footprint meets, and after ``after``
+    (its robot's previous step, when that is not in ``latest``)."""
+    return 1 + max(after, max((latest.get(c, 0) for c in footprint(step)), default=0))
+
+
+def record(latest: Latest, step: Step, time: int) -> None:
+    for cell in footprint(step):
+        latest[cell] = time
+
+
 def asap_times(steps: Sequence[Step]) -> list[int]:
     """The 1-based time step of each plan step: one after the latest earlier step it conflicts with."""
-    latest: dict[Any, int] = {}
+    latest: Latest = {}
     times = []
     for step in steps:
-        cells = footprint(step)
-        time = 1 + max((latest.get(c, 0) for c in cells), default=0)
-        for cell in cells:
-            latest[cell] = time
+        time = ready(latest, step)
+        record(latest, step, time)
         times.append(time)
     return times
 

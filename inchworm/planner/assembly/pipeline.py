@@ -19,17 +19,13 @@ from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves, applies, carrying, moves_from
 from inchworm.simulator import Robot, Step, initial_state, replay
-from inchworm.simulator.schedule import asap_times, footprint
-
-Latest = dict[Any, int]  # per footprint cell: the time step of the latest step that touched it
-
+from inchworm.simulator.schedule import Latest, asap_times, ready, record
 
 def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
     """A one-at-a-time plan cut into its deliveries: each starts with an insertion."""
@@ -41,16 +37,6 @@ def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
         current.append(action)
     if current:
         yield current
-
-
-def ready(latest: Latest, action: GroundAction, after: int = 0) -> int:
-    """The ASAP time step of ``action`` once its robot's previous step is at ``after``."""
-    return 1 + max(after, max((latest.get(c, 0) for c in footprint(Step(action))), default=0))
-
-
-def record(latest: Latest, action: GroundAction, at: int) -> None:
-    for cell in footprint(Step(action)):
-        latest[cell] = at
 
 
 def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
@@ -98,7 +84,7 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
     label: dict[Pose, tuple[int, GroundAction, Pose | None]] = {}  # earliest time, the step, the pose before
     layer: set[Pose] = set()
     for action in starts:
-        pose, at = pose_of(action.after), ready(latest, action)
+        pose, at = pose_of(action.after), ready(latest, Step(action))
         if 1 + togo[pose] == length and (pose not in label or at < label[pose][0]):
             label[pose] = (at, action, None)
             layer.add(pose)
@@ -109,7 +95,7 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
                 reached = pose_of(action.after)
                 if togo.get(reached) != length - steps - 1:
                     continue
-                at = ready(latest, action, label[pose][0])
+                at = ready(latest, Step(action), label[pose][0])
                 if reached not in following or at < label[reached][0]:
                     label[reached] = (at, action, pose)
                     following.add(reached)
@@ -165,8 +151,8 @@ def deliver(problem: Problem, moves: Moves, site: Site, leg: Leg, number: int) -
                 return False
     at = 0
     for action in trip + ([leg.last] if leg.last is not None else []):
-        at = ready(site.latest, action, at)
-        record(site.latest, action, at)
+        at = ready(site.latest, Step(action), at)
+        record(site.latest, Step(action), at)
         site.plan.append(action)
     site.makespan = max(site.makespan, at)
     robot = Robot(f"p{number}", *leg.robot)
