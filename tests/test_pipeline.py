@@ -15,9 +15,9 @@ from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import (
-    Leg, Site, _sites, best_order, deliver, deliveries, earliest_trip, pipelined, transit_graph,
+    Leg, Site, _sites, best_order, deliver, deliveries, earliest_trip, pipelined,
 )
-from inchworm.planner.assembly.transit import Moves
+from inchworm.planner.assembly.transit import Moves, transit_graph
 from inchworm.simulator import Step, initial_state, replay
 from inchworm.simulator.schedule import asap_times, footprint, ready
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
-from inchworm.planner.assembly.transit import Moves, applies, carrying, moves_from
+from inchworm.planner.assembly.transit import Moves, applies, carrying, transit_graph
 from inchworm.simulator import Robot, Step, initial_state, replay
 from inchworm.simulator.schedule import Latest, asap_times, ready, record
 
@@ -37,21 +37,6 @@ def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
         current.append(action)
     if current:
         yield current
-
-
-def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
-                  ) -> tuple[list[GroundAction], dict[Pose, list[GroundAction]]]:
-    """The insertions a transit robot can make now, and the moves out of every pose they lead to."""
-    entries = [a for a in moves.insertions if not a.schema.becomes_structure and applies(problem, a, occupancy)]
-    edges: dict[Pose, list[GroundAction]] = {}
-    queue = deque(pose_of(a.after) for a in entries)
-    while queue:
-        pose = queue.popleft()
-        if pose in edges:
-            continue
-        edges[pose] = moves_from(problem, moves, pose, occupancy)
-        queue.extend(pose_of(a.after) for a in edges[pose] if pose_of(a.after) not in edges)
-    return entries, edges
 
 
 def _steps_to(goal: Pose, edges: dict[Pose, list[GroundAction]]) -> dict[Pose, int]:
@@ -199,8 +184,9 @@ def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], d
     now = time.monotonic()
     legs, best, optimal = best_order(problem, moves, legs, root, sites[-1], len(actions), now + (deadline - now) / 2)
     if not optimal:
-        sites = _sites(problem, moves, legs, root, deadline=deadline) or [best]
-        best = _climbed(problem, moves, legs, root, sites, len(actions), deadline)
+        sites = _sites(problem, moves, legs, root, deadline=deadline)
+        if sites:
+            best = _climbed(problem, moves, legs, root, sites, len(actions), deadline)
     if len(best.plan) > len(actions) or _score(best) >= (original.makespan, len(actions)):
         return replace(original, optimal=optimal)
     plan = _accepted(problem, best.plan, actions)
@@ -210,7 +196,7 @@ def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], d
 def _climbed(problem: Problem, moves: Moves, legs: list[Leg], root: Site, sites: list[Site], longest: int,
              deadline: float) -> Site:
     """First-improvement hill climbing from ``legs`` (``sites`` after each): one delivery moved at a time."""
-    improved = len(sites) == len(legs)
+    improved = True
     while improved and time.monotonic() < deadline:
         improved = False
         for i, j in _moves(len(legs)):

@@ -136,20 +136,37 @@ def _applicable(problem: Problem, schemas: tuple[Schema, ...], pose: Pose,
     return found
 
 
+def entries(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
+    """The insertions that bring a transit robot in over the robots in ``occupancy``."""
+    return [a for a in moves.insertions if not a.schema.becomes_structure and applies(problem, a, occupancy)]
+
+
 def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]) -> Paths:
     """Breadth-first over the transit graph of the robots in ``occupancy`` (which do not move)."""
     parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
     depth: dict[Pose, int] = {}
     queue: deque[Pose] = deque()
-    for action in moves.insertions:
-        if action.schema.becomes_structure or not applies(problem, action, occupancy):
-            continue
+    for action in entries(problem, moves, occupancy):
         pose = pose_of(action.after)
         if pose not in depth:
             parent[pose], depth[pose] = (None, action), 1
             queue.append(pose)
     _explore(problem, moves, occupancy, queue, depth, parent)
     return Paths(parent, depth)
+
+
+def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
+                  ) -> tuple[list[GroundAction], dict[Pose, list[GroundAction]]]:
+    """The whole transit graph: the insertions a robot can make now, and the moves out of every pose they lead to."""
+    starts = entries(problem, moves, occupancy)
+    edges: dict[Pose, list[GroundAction]] = {}
+    queue = deque(pose_of(a.after) for a in starts)
+    while queue:
+        pose = queue.popleft()
+        if pose not in edges:
+            edges[pose] = moves_from(problem, moves, pose, occupancy)
+            queue.extend(pose_of(a.after) for a in edges[pose] if pose_of(a.after) not in edges)
+    return starts, edges
 
 
 def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cell, Robot]
