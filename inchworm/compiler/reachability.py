@@ -11,6 +11,7 @@ Actions and facts never reached are exactly what the FDR writer leaves out.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -128,6 +129,7 @@ class Reach:
     structure: np.ndarray  # cells an action may turn into structure
     poses: np.ndarray  # poses an action may put a robot at
     layers: int
+    complete: bool = True  # False when ``stop`` ended the exploration early: the facts are then a subset
 
     def count(self) -> int:
         return int(sum(len(o) for o in self.origins))
@@ -249,7 +251,13 @@ def _count_down(missing: np.ndarray, hits: np.ndarray, scratch: np.ndarray) -> n
     return distinct[missing[distinct] == 0]
 
 
-def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> Reach:
+# (transit, supported, poses) so far, and the padded cells of the layer's new facts -> stop now
+Stop = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], bool]
+
+
+def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
+                  stop: Stop | None = None) -> Reach:
+    """The fixpoint; ``stop`` is asked after every layer and may end the exploration early (``complete`` False)."""
     layouts = layouts_of(actions, variant)
     space = space_of(problem, layouts, variant)
     fixed = _fixed(problem, space)
@@ -267,6 +275,7 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     now = np.flatnonzero(program.fit & (missing == 0))
     fired = []
     layers = 0
+    complete = True
     while True:
         touched = [(newly[kind][:, None] + needs[None, :]).ravel() for kind, needs in program.needs.items()]
         for angle, needs in enumerate(program.pose_needs):
@@ -286,10 +295,14 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
         new_poses = _first(poses, pose, scratch)
         if not (len(new_t) or len(new_s) or len(new_poses)):
             break
+        if stop is not None and stop(transit, support, poses,
+                                     np.concatenate([new_t, new_s, new_poses // space.angles])):
+            complete = False
+            break
         now = now[:0]
         layers += 1
     reached = np.sort(np.concatenate(fired))
     layout, origin = np.divmod(reached, cells)
     bounds = np.searchsorted(layout, np.arange(len(layouts) + 1))
     origins = tuple(origin[bounds[i]:bounds[i + 1]] for i in range(len(layouts)))
-    return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers)
+    return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete)

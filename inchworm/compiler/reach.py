@@ -1,0 +1,334 @@
+"""The reach map: the lattice points some build with these packs could ever touch, and why a goal never holds.
+
+One module behind ``plan``'s "no plan" reasons, ``inchworm reach``, ``stats`` and the API's
+``Task.reach_map()``. It reads the delete-free fixpoint of ``compiler/reachability.py`` (unlimited
+robots, free-cell preconditions dropped except for cells never freed) and adds two things:
+
+- the fixpoint is computed in a box around the apertures that grows until no reached fact lies
+  within two action reaches of a side of the box inside the grid: the same fixpoint as on the
+  whole grid (docs/assembly.md, "Why an unreachable goal has no plan"), at the cost of the
+  points reached rather than of the grid;
+- ``unreachable_reason``: one line when the relaxation proves that a goal part never holds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from inchworm.compiler.reachability import Layout, Reach, Space, layouts_of, relaxed_reach, space_of
+from inchworm.compiler.variants import (
+    DIRECTED_ANGLES, VARIANTS, LiftedAction, Variant, angle_names, lifted_actions, pose_reps,
+)
+from inchworm.dsl.spec import ActionSpec
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
+from inchworm.model.problem import Aperture, Goal, Problem
+
+PRECHECK = VARIANTS["caco"]  # every variant reaches the same configurations; caco has the fewest actions
+NEAREST_SHOWN = 3
+
+
+@dataclass(frozen=True)
+class ReachMap:
+    """Grid-shaped masks of what the relaxation reaches, and the canonical poses a robot may lie at."""
+
+    size: tuple[int, int, int]
+    transit: np.ndarray  # (X, Y, Z) bool: a transit connector may be there
+    structure: np.ndarray  # a structure connector may be there (the initial structure included)
+    poses: np.ndarray  # (n, 4) int: x, y, z, axis of every canonical pose a robot may lie at
+    layers: int  # of the exploration (in its last box)
+    complete: bool  # False when the exploration stopped early: then the masks are a subset of the fixpoint
+
+    @cached_property
+    def points(self) -> np.ndarray:
+        """Where a connector of either kind may be: the reach map."""
+        return self.transit | self.structure
+
+    @property
+    def count(self) -> int:
+        return int(self.points.sum())
+
+    def coords(self) -> np.ndarray:
+        """The reachable points, (n, 3)."""
+        return np.argwhere(self.points)
+
+    def holds(self, cell: Cell) -> bool:
+        return bool(self.points[cell])
+
+    def has_pose(self, pose: Pose) -> bool:
+        hit = (self.poses[:, :3] == np.array(pose.origin)).all(axis=1) & (self.poses[:, 3] == pose.axis)
+        return bool(hit.any())
+
+
+def _shifted(cells, low: np.ndarray) -> list[Cell]:
+    return [(int(c[0] - low[0]), int(c[1] - low[1]), int(c[2] - low[2])) for c in cells]
+
+
+def crop(problem: Problem, low: np.ndarray, high: np.ndarray) -> Problem:
+    """The problem inside the box ``low..high`` (inclusive), moved to the origin; no goal."""
+    inside = lambda c: all(low[i] <= c[i] <= high[i] for i in range(3))  # noqa: E731
+    apertures = tuple(Aperture(Pose(_shifted([a.pose.origin], low)[0], a.pose.axis)) for a in problem.apertures)
+    structure = tuple(Pose(_shifted([p.origin], low)[0], p.axis) for p in problem.structure)
+    obstacles = frozenset(_shifted([c for c in problem.obstacles if inside(c)], low))
+    size = tuple(int(h - lo + 1) for lo, h in zip(low, high))
+    return replace(problem, size=size, apertures=apertures, obstacles=obstacles, structure=structure, goal=Goal())
+
+
+def _seed_cells(problem: Problem) -> np.ndarray:
+    cells = [c for a in problem.apertures for c in a.pose.cells() + a.rail()]
+    cells += [c for p in problem.structure for c in p.cells()]
+    return np.array(cells, dtype=np.int64).reshape(-1, 3)
+
+
+def _fact_bounds(reach: Reach) -> tuple[np.ndarray, np.ndarray]:
+    space = reach.space
+    cells = np.flatnonzero(reach.transit | reach.structure | reach.fixed)
+    cells = np.concatenate([cells, np.flatnonzero(reach.poses) // space.angles])
+    coords = space.coords(cells)
+    return coords.min(axis=0), coords.max(axis=0)
+
+
+def _near_sides(size: np.ndarray, low: np.ndarray, high: np.ndarray, first: np.ndarray, last: np.ndarray,
+                margin: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per axis: whether box coordinates ``first`` / ``last`` come within ``margin`` of a side inside the grid."""
+    extent = high - low + 1
+    return (low > 0) & (first <= margin), (high < size - 1) & (last >= extent - 1 - margin)
+
+
+def _needs_nothing(layouts: tuple[Layout, ...]) -> bool:
+    """Some action needs no fact at all: it may apply anywhere it fits, so the box cannot start small."""
+    return any(not (lay.mover or lay.supported or lay.occupied or lay.before) for lay in layouts)
+
+
+BoxStop = Callable[[np.ndarray, np.ndarray, np.ndarray, Space, np.ndarray], bool]
+
+
+def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
+                stop: BoxStop | None = None) -> tuple[Reach, np.ndarray]:
+    """``relaxed_reach`` in a box that gives the same fixpoint as the whole grid; and the box's low corner.
+
+    The box starts around the apertures and the structure; when a fact comes within two action
+    reaches of one of its sides inside the grid, the exploration is abandoned and the box
+    doubled on that side. ``stop(transit, supported, poses, space, low)`` may end the
+    exploration early; its masks are over the box's padded ``space``, whose cell (0, 0, 0) is
+    the grid's ``low``.
+    """
+    layouts = layouts_of(actions, variant)
+    margin = 2 * space_of(problem, layouts, variant).pad + ROBOT_LENGTH
+    size = np.array(problem.size)
+    seeds = _seed_cells(problem)
+    if _needs_nothing(layouts):
+        low, high = np.zeros(3, np.int64), size - 1
+    else:
+        low = np.maximum(seeds.min(axis=0) - margin - 1, 0)
+        high = np.minimum(seeds.max(axis=0) + margin + 1, size - 1)
+    while True:
+        boxed = problem if (low == 0).all() and (high == size - 1).all() else crop(problem, low, high)
+        space, corner = space_of(boxed, layouts, variant), low
+        touched = []
+
+        def ask(transit: np.ndarray, support: np.ndarray, poses: np.ndarray, fresh: np.ndarray) -> bool:
+            coords = space.coords(fresh)
+            near_low, near_high = _near_sides(size, corner, high, coords, coords, margin)
+            if (near_low | near_high).any():
+                touched.append(True)
+                return True
+            return stop is not None and stop(transit, support, poses, space, corner)
+
+        reach = relaxed_reach(boxed, actions, variant, ask)
+        if not touched:
+            return reach, low
+        first, last = _fact_bounds(reach)
+        near_low, near_high = _near_sides(size, low, high, first, last, margin)
+        step = np.maximum(high - low + 1, 2 * margin)
+        low = np.where(near_low, np.maximum(low - step, 0), low)
+        high = np.where(near_high, np.minimum(high + step, size - 1), high)
+
+
+def _grid(mask: np.ndarray, space: Space) -> np.ndarray:
+    """A flat padded cell mask as a grid-shaped array of the (boxed) problem."""
+    p = space.pad
+    x, y, z = space.size
+    return mask.reshape(space.shape)[p:p + x, p:p + y, p:p + z]
+
+
+def canonical_poses(reach: Reach, variant: Variant) -> np.ndarray:
+    """The reached at_robot facts as canonical poses (x, y, z, axis), in the boxed problem's coordinates."""
+    space = reach.space
+    flat = np.flatnonzero(reach.poses)
+    cells, angle = space.coords(flat // space.angles), flat % space.angles
+    if variant.canonical:
+        return np.unique(np.column_stack([cells, angle]), axis=0).reshape(-1, 4)
+    directions = {name: d for d, name in DIRECTED_ANGLES.items()}
+    names = angle_names(variant)
+    axis = np.array([directions[n].axis for n in names])[angle]
+    sign = np.array([directions[n].sign for n in names])[angle]
+    origin = cells.copy()
+    back = sign < 0
+    origin[back, axis[back]] -= ROBOT_LENGTH - 1
+    return np.unique(np.column_stack([origin, axis]), axis=0).reshape(-1, 4)
+
+
+def _reach_map(problem: Problem, reach: Reach, low: np.ndarray, variant: Variant) -> ReachMap:
+    transit = np.zeros(problem.size, dtype=bool)
+    structure = np.zeros(problem.size, dtype=bool)
+    x, y, z = reach.space.size
+    box = (slice(low[0], low[0] + x), slice(low[1], low[1] + y), slice(low[2], low[2] + z))
+    transit[box] = _grid(reach.transit, reach.space)
+    structure[box] = _grid(reach.structure, reach.space)
+    for pose in problem.structure:
+        for cell in pose.cells():
+            structure[cell] = True
+    poses = canonical_poses(reach, variant)
+    poses[:, :3] += low
+    initial = np.array([[*p.origin, p.axis] for p in problem.structure], dtype=np.int64).reshape(-1, 4)
+    poses = np.unique(np.concatenate([poses, initial]), axis=0).reshape(-1, 4)
+    return ReachMap(problem.size, transit, structure, poses, reach.layers, reach.complete)
+
+
+def reach_map(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> ReachMap:
+    """What some build from the apertures could ever touch with these actions (unlimited robots)."""
+    reach, low = boxed_reach(problem, actions, variant)
+    return _reach_map(problem, reach, low, variant)
+
+
+# --- goals: which parts the relaxation never reaches, and the one-line reason -----------------
+
+
+@dataclass(frozen=True)
+class Part:
+    """One goal part: it holds when a connector is on any of ``cells`` (or a robot at any of ``poses``)."""
+
+    name: str  # "any point next to (2, 13, 0)", "the goal cell (3, 3, 0)", "the goal pose (3, 0, 0) along x"
+    cells: tuple[Cell, ...] = ()
+    poses: tuple[Pose, ...] = ()
+    near: tuple[Cell, ...] = ()  # what "nearest reachable" is measured from
+
+    def holds(self, found: ReachMap) -> bool:
+        return any(found.holds(c) for c in self.cells) or any(found.has_pose(p) for p in self.poses)
+
+
+def point(cell) -> str:
+    return "(" + ", ".join(str(int(v)) for v in cell) + ")"
+
+
+def goal_parts(problem: Problem) -> list[Part]:
+    goal = problem.goal
+    parts = []
+    if goal.reach is not None:
+        parts.append(Part(f"any point next to {point(goal.reach)}", problem.reach_cells(), near=(goal.reach,)))
+    parts += [Part(f"the goal cell {point(c)}", (c,), near=(c,)) for c in dict.fromkeys(goal.occupied)]
+    parts += [Part(f"the goal pose {point(p.origin)} along {'xyz'[p.axis]}", poses=(p,), near=p.cells())
+              for p in dict.fromkeys(goal.poses) if p not in problem.structure]
+    return parts
+
+
+def _flat(space: Space, low: np.ndarray, cells) -> np.ndarray:
+    """Padded flat indices in a box of the grid's cells, -1 for those outside the box."""
+    c = np.array(cells, dtype=np.int64).reshape(-1, 3) - low
+    inside = ((c >= 0) & (c < np.array(space.size))).all(axis=1)
+    out = np.full(len(c), -1, dtype=np.int64)
+    out[inside] = space.flat(c[inside])
+    return out
+
+
+def _part_holds(part: Part, variant: Variant, masks: tuple[np.ndarray, np.ndarray, np.ndarray],
+                space: Space, low: np.ndarray) -> bool:
+    transit, support, poses = masks
+    cells = _flat(space, low, part.cells) if part.cells else np.zeros(0, np.int64)
+    cells = cells[cells >= 0]
+    if (transit[cells] | support[cells]).any():
+        return True
+    angles = angle_names(variant)
+    for pose in part.poses:
+        reps = pose_reps(pose, variant)
+        flat = _flat(space, low, [c for c, _ in reps])
+        if any(f >= 0 and poses[f * space.angles + angles.index(a)] for f, (_, a) in zip(flat.tolist(), reps)):
+            return True
+    return False
+
+
+def nearest(found: ReachMap, part: Part) -> tuple[list[str], int]:
+    """The reachable points (or, for a pose, poses along its axis) closest in lattice steps to the part,
+    and that distance (-1: none)."""
+    if part.poses:
+        pose = part.poses[0]
+        same = found.poses[found.poses[:, 3] == pose.axis]
+        coords, near = same[:, :3], np.array([pose.origin])
+    else:
+        coords, near = found.coords(), np.array(part.near)
+    if not len(coords):
+        return [], -1
+    steps = np.abs(coords[:, None, :] - near[None, :, :]).sum(axis=2).min(axis=1)
+    best = int(steps.min())
+    return [point(c) for c in coords[steps == best]], best
+
+
+def pack_label(specs: tuple[ActionSpec, ...]) -> str:
+    """``paper+bridge``: the packs the specs come from, by their directory's (or file's) name."""
+    names = []
+    for spec in specs:
+        path = Path(spec.source.file)
+        names.append(path.parent.name or path.stem)
+    return "+".join(dict.fromkeys(names)) or "no actions"
+
+
+def _apertures(problem: Problem) -> str:
+    where = [point(a.pose.origin) for a in problem.apertures]
+    text = "the aperture at " + where[0] if len(where) == 1 else \
+        "the apertures at " + ", ".join(where[:-1]) + " and " + where[-1]
+    return text + (" (no robot is outside to enter)" if problem.robots == 0 else "")
+
+
+def reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str) -> str:
+    """The one line: the first part no build reaches, the packs, the apertures, the nearest reachable points."""
+    first = missing[0]
+    more = f" (and {len(missing) - 1} more goal part{'s' * (len(missing) > 2)})" if len(missing) > 1 else ""
+    subject = "no robot can lie at" if first.poses else "no connector can reach"
+    closest, steps = nearest(found, first)
+    shown = ", ".join(closest[:NEAREST_SHOWN])
+    if len(closest) > NEAREST_SHOWN:
+        shown += f" and {len(closest) - NEAREST_SHOWN} more"
+    what = f"nearest reachable pose along {'xyz'[first.poses[0].axis]}" if first.poses else "nearest reachable"
+    tail = f"{what}: {shown} ({steps} step{'s' * (steps != 1)} away)" if closest else \
+        f"{what}: none"
+    return f"no plan: {subject} {first.name}{more} with {packs} from {_apertures(problem)}; {tail}"
+
+
+def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
+    """The goal parts that hold in no state the relaxation reaches (meaningful when ``found.complete``)."""
+    return [part for part in goal_parts(problem) if not part.holds(found)]
+
+
+PRECHECK_SECONDS = 5.0
+
+
+def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], seconds: float | None = PRECHECK_SECONDS
+                       ) -> str | None:
+    """``no plan: ...`` when the relaxation proves some goal part never holds; None when it may hold.
+
+    The exploration stops as soon as every goal part holds, and after ``seconds`` (then None:
+    nothing proven). Sound: see docs/assembly.md, "Why an unreachable goal has no plan".
+    """
+    parts = goal_parts(problem)
+    if not parts:
+        return None
+    deadline = None if seconds is None else time.monotonic() + seconds
+
+    def stop(transit, support, poses, space, low) -> bool:
+        if deadline is not None and time.monotonic() > deadline:
+            return True
+        return all(_part_holds(p, PRECHECK, (transit, support, poses), space, low) for p in parts)
+
+    actions = lifted_actions(specs, PRECHECK)
+    reach, low = boxed_reach(problem, actions, PRECHECK, stop)
+    if not reach.complete:
+        return None
+    found = _reach_map(problem, reach, low, PRECHECK)
+    missing = missing_parts(problem, found)
+    return reason(problem, found, missing, pack_label(specs)) if missing else None
