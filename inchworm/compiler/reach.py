@@ -305,19 +305,23 @@ def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
     return [part for part in goal_parts(problem) if not part.holds(found)]
 
 
-PRECHECK_SECONDS = 5.0
+PRECHECK_SECONDS = 5.0  # at most, and at most a quarter of the time left
+PRECHECK_SHARE = 0.25
 
 
-def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], seconds: float | None = PRECHECK_SECONDS
-                       ) -> str | None:
+def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_left: float | None = None,
+                       seconds: float | None = PRECHECK_SECONDS) -> str | None:
     """``no plan: ...`` when the relaxation proves some goal part never holds; None when it may hold.
 
-    The exploration stops as soon as every goal part holds, and after ``seconds`` (then None:
-    nothing proven). Sound: see docs/assembly.md, "Why an unreachable goal has no plan".
+    The exploration stops as soon as every goal part holds, and after ``seconds`` or a quarter of
+    ``time_left`` (then None: nothing proven; ``seconds=None``: no limit). Sound: docs/assembly.md,
+    "Why an unreachable goal has no plan".
     """
     parts = goal_parts(problem)
     if not parts:
         return None
+    if seconds is not None and time_left is not None:
+        seconds = min(seconds, max(time_left, 0.0) * PRECHECK_SHARE)
     deadline = None if seconds is None else time.monotonic() + seconds
 
     def stop(transit, support, poses, space, low) -> bool:

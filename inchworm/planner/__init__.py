@@ -105,7 +105,17 @@ def find_plan(task: Task, options: PlanOptions) -> Found:
         known = ", ".join(sorted(PLANNERS))
         raise InputError(Position("<planner>", 1, 1), f"unknown planner '{options.planner}' (known: {known})")
     configuration(options.search, options.fd_alias, options.fd_search)  # a bad one is refused whoever plans
+    _refuse_unreachable(task, options)
     return planner(task, options)
+
+
+def _refuse_unreachable(task: Task, options: PlanOptions) -> None:
+    """NoPlanError with the reason when the relaxation proves a goal part never holds (docs/assembly.md)."""
+    from inchworm.compiler.reach import unreachable_reason
+
+    reason = unreachable_reason(task.problem, task.specs, options.remaining())
+    if reason is not None:
+        raise NoPlanError(reason)
 
 
 __all__ = ["DEFAULT_PLANNER", "PLANNERS", "SEARCHES", "Found", "PlanOptions", "PlannerResult", "driver_path", "find_plan",
