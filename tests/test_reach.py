@@ -1,0 +1,147 @@
+"""The reach map and the 'no plan' reason: the boxed fixpoint, the one line, and that the reason holds."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import EXAMPLES, run_cli
+import inchworm
+from inchworm.compiler.reach import boxed_reach, reach_map, unreachable_reason
+from inchworm.compiler.reachability import relaxed_reach
+from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
+from inchworm.planner import PlanOptions
+from inchworm.planner.fast_downward import plan_task
+
+PACKS = (("paper",), ("paper", "bridge"))
+CHECKED = 20  # unreachable random tasks searched exhaustively
+
+
+def _aperture(rng: random.Random, size: list[int]) -> list[int]:
+    """An entry pose: on a wall at z = 1 mostly, anywhere it fits otherwise (along x or y)."""
+    along = rng.randrange(2)
+    if rng.random() < 0.7:
+        at = [0, 0, 1]
+        at[1 - along] = rng.randrange(size[1 - along])
+    else:
+        at = [rng.randrange(0, size[i] - (3 if i == along else 0)) for i in range(2)] + [rng.randrange(1, size[2])]
+    return at + [along]
+
+
+def _cell(rng: random.Random, size: list[int]) -> list[int]:
+    return [rng.randrange(s) for s in size]
+
+
+def _near(rng: random.Random, size: list[int], around: list[int]) -> list[int]:
+    """A random cell, within 3 steps of each coordinate of ``around`` half the time."""
+    if rng.random() < 0.5:
+        return _cell(rng, size)
+    return [min(max(around[i] + rng.randint(-1, 3), 0), size[i] - 1) for i in range(3)]
+
+
+def _goal(rng: random.Random, size: list[int], around: list[int]) -> str:
+    kind = rng.choice(("reach", "reach", "occupied", "robots"))
+    if kind == "reach":
+        return f"  reach: {_near(rng, size, around)}\n"
+    if kind == "occupied":
+        return "  occupied: [" + ", ".join(str(_near(rng, size, around)) for _ in range(rng.randint(1, 2))) + "]\n"
+    axis = rng.randrange(2)
+    origin = _near(rng, [s - (3 if i == axis else 0) for i, s in enumerate(size)], around)
+    return f"  robots: [{{at: {origin}, axis: {'xyz'[axis]}}}]\n"
+
+
+def random_problem(rng: random.Random) -> str:
+    """A small room: GS 4-6 per side, random obstacles, one or two apertures, one goal part."""
+    size = [rng.randint(4, 6) for _ in range(3)]
+    text = f"grid: {size}\nrobots: {rng.randint(1, 3)}\napertures:\n"
+    apertures = [_aperture(rng, size) for _ in range(rng.choice((1, 1, 2)))]
+    text += "".join(f"  - {{at: {a[:3]}, axis: {'xyz'[a[3]]}}}\n" for a in apertures)
+    cells = [_cell(rng, size) for _ in range(rng.randint(0, 6))]
+    if cells:
+        text += "obstacles:\n  - {cells: [" + ", ".join(map(str, cells)) + "]}\n"
+    return text + "goal:\n" + _goal(rng, size, apertures[0][:3])
+
+
+def random_tasks(count: int, seed: int, directory: Path):
+    """Loadable random tasks (problems the loader refuses are skipped), each with one of PACKS."""
+    rng = random.Random(seed)
+    made = 0
+    while made < count:
+        path = directory / f"random{made}.yaml"
+        path.write_text(random_problem(rng))
+        try:
+            task = inchworm.load(path, rng.choice(PACKS))
+        except InputError:
+            continue
+        made += 1
+        yield task
+
+
+@pytest.mark.parametrize("name", ["bridge", "cube", "pipe", "reach8", "terrain"])
+def test_the_box_gives_the_whole_grids_fixpoint(name):
+    for packs in PACKS:
+        task = inchworm.load(EXAMPLES / f"{name}.yaml", packs)
+        boxed, low = boxed_reach(task.problem, task.actions, task.variant)
+        whole = relaxed_reach(task.problem, task.actions, task.variant)
+        assert boxed.complete and whole.complete
+        found = reach_map(task.problem, task.actions, task.variant)
+        space = whole.space
+        p = space.pad
+        grid = lambda m: m.reshape(space.shape)[p:-p, p:-p, p:-p]  # noqa: E731
+        assert np.array_equal(found.transit, grid(whole.transit))
+        assert np.array_equal(found.structure & ~grid(whole.fixed), grid(whole.structure))
+        assert found.count > 0
+
+
+def test_the_bridge_with_paper_alone_gives_the_reason():
+    task = inchworm.load(EXAMPLES / "bridge.yaml", ["paper"])
+    assert unreachable_reason(task.problem, task.specs) == (
+        "no plan: no connector can reach any point next to (11, 4, 0) with paper from the aperture at (0, 0, 1); "
+        "nearest reachable: (7, 4, 0) (4 steps away)")
+    task = inchworm.load(EXAMPLES / "bridge.yaml", ["paper", "bridge"])
+    assert unreachable_reason(task.problem, task.specs) is None
+
+
+def test_a_pose_goal_names_the_nearest_pose_along_its_axis():
+    task = inchworm.load(EXAMPLES / "cube.yaml", ["paper"])
+    line = unreachable_reason(task.problem, task.specs)
+    assert line.startswith("no plan: no robot can lie at the goal pose (4, 0, 1) along z (and 7 more goal parts) "
+                           "with paper from the aperture at (0, 0, 1); nearest reachable pose along z: none"), line
+
+
+@pytest.mark.fd
+@pytest.mark.slow
+def test_every_goal_called_unreachable_has_no_plan_by_exhaustive_search(tmp_path):
+    """Fast Downward's blind A* through the translator, never our FDR (it prunes with the same relaxation)."""
+    confirmed, reachable, open_ = 0, 0, 0
+    for task in random_tasks(40, seed=18, directory=tmp_path):
+        line = unreachable_reason(task.problem, task.specs, seconds=None)
+        if line is None:
+            reachable += 1
+            continue
+        if confirmed + open_ == CHECKED:
+            continue
+        assert line.startswith("no plan: ") and "\n" not in line
+        options = PlanOptions(planner="fd", search="astar-blind", via="pddl", time_limit=30)
+        try:
+            found = plan_task(task, options)
+        except NoPlanError:
+            confirmed += 1
+            continue
+        except LimitError:
+            open_ += 1
+            continue
+        raise AssertionError(f"{task.problem.path}: called unreachable ({line}), but Fast Downward found "
+                             f"{len(found.steps)} steps:\n" + Path(task.problem.path).read_text())
+    assert confirmed >= CHECKED - 3 and reachable >= 8, (confirmed, reachable, open_)
+
+
+def test_plan_refuses_an_unreachable_goal_in_one_line_with_exit_1(tmp_path):
+    done = run_cli("plan", EXAMPLES / "bridge.yaml", "-o", tmp_path / "out", "--time-limit", "60", timeout=120)
+    assert done.returncode == ExitCode.NO_PLAN, done.stdout + done.stderr
+    assert done.stderr.strip() == ("no plan: no connector can reach any point next to (11, 4, 0) with paper "
+                                   "from the aperture at (0, 0, 1); nearest reachable: (7, 4, 0) (4 steps away)")
+    assert not (tmp_path / "out" / "plan.txt").exists()
