@@ -29,6 +29,7 @@ from inchworm.planner import DEFAULT_PLANNER
 from inchworm.simulator import Replay, State, Step, replay
 
 if TYPE_CHECKING:
+    from inchworm.compiler.reach import ReachMap
     from inchworm.planner import PlanOptions
     from inchworm.simulator.schedule import Schedule
 
@@ -142,6 +143,12 @@ class Task:
         from inchworm.viewer.command import show
 
         return show(self, result, **options)
+
+    def reach_map(self) -> ReachMap:
+        """The lattice points some build with these actions could ever touch from the apertures (docs/api.md)."""
+        from inchworm.compiler.reach import reach_map
+
+        return reach_map(self.problem, self.actions, self.variant)
 
     def to_up(self):
         """The task as a ``unified_planning.model.Problem`` equal to the PDDL we write."""

@@ -147,6 +147,12 @@ def cmd_view(args: argparse.Namespace) -> int:
     return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve)
 
 
+def cmd_reach(args: argparse.Namespace) -> int:
+    from inchworm.viewer.reach_scene import reach_command
+
+    return reach_command(args.problem, args.actions, args.variant, args.compare, args.html, args.png, args.no_serve)
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from inchworm.sweep.command import cmd_sweep as sweep
 
@@ -254,6 +260,15 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--png", default=None, metavar="FILE")
     view.add_argument("--no-serve", action="store_true", help="do not start the live server")
     view.set_defaults(run=cmd_view)
+
+    reach = commands.add_parser("reach", help="the lattice points some build with these packs could ever touch")
+    _add_common(reach)
+    reach.add_argument("--compare", nargs="+", default=None, metavar="PACK", help="show what these packs add")
+    given = reach.add_mutually_exclusive_group()
+    given.add_argument("--html", default=None, metavar="FILE")
+    given.add_argument("--png", default=None, metavar="FILE")
+    reach.add_argument("--no-serve", action="store_true", help="do not start the live server")
+    reach.set_defaults(run=cmd_reach)
 
     sweep = commands.add_parser("sweep", help="coverage sweeps on Dask (the paper's Figures 5 and 6)")
     sweep.add_argument("sweep", metavar="SWEEP.yaml")

@@ -33,6 +33,8 @@ GOAL_SHAPE = Style("goal: shape mesh", _rgb(0x9B4DCA), 0.25)
 GOAL_TARGET = Style("goal: reach target", _rgb(0xD7263D))
 GOAL_REACH = Style("goal: cells next to it", _rgb(0xD7263D), 0.3)
 GOAL_CELLS = Style("goal: cells and poses", _rgb(0x9B4DCA), 0.4)
+REACH = Style("reachable point", _rgb(0x1FA8B8))
+REACH_ADDED = Style("reachable point added by more packs", _rgb(0xA6C81E))
 BOUNDS = Style("grid bounds", _rgb(0x3C4048), lines=True)
 FLOOR = Style("floor", _rgb(0xAEB4BD), lines=True)
 
