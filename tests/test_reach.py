@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import colorsys
+import io
+import json
 import random
 from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from conftest import EXAMPLES, run_cli
 import inchworm
@@ -15,6 +19,8 @@ from inchworm.compiler.reachability import relaxed_reach
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
 from inchworm.planner import PlanOptions
 from inchworm.planner.fast_downward import plan_task
+from inchworm.viewer import palette
+from inchworm.viewer.browser import Browser
 
 PACKS = (("paper",), ("paper", "bridge"))
 CHECKED = 20  # unreachable random tasks searched exhaustively
@@ -145,3 +151,54 @@ def test_plan_refuses_an_unreachable_goal_in_one_line_with_exit_1(tmp_path):
     assert done.stderr.strip() == ("no plan: no connector can reach any point next to (11, 4, 0) with paper "
                                    "from the aperture at (0, 0, 1); nearest reachable: (7, 4, 0) (4 steps away)")
     assert not (tmp_path / "out" / "plan.txt").exists()
+
+
+def test_stats_and_the_api_count_the_same_points():
+    task = inchworm.load(EXAMPLES / "bridge.yaml", ["paper", "bridge"])
+    assert task.reach_map().count == 354
+    done = run_cli("stats", EXAMPLES / "bridge.yaml", "--actions", "paper", "bridge", "--json")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["reachable_points"] == 354
+
+
+def test_reach_prints_the_counts_and_what_bridge_adds():
+    done = run_cli("reach", EXAMPLES / "bridge.yaml", "--compare", "bridge", "--no-serve")
+    assert done.returncode == 0, done.stderr
+    base, both = done.stdout.splitlines()
+    assert base.startswith("paper: 76 reachable points of 455; goal unreachable: no connector can reach any point "
+                           "next to (11, 4, 0) with paper from the aperture at (0, 0, 1)")
+    assert both == "paper+bridge: 354 reachable points, 278 added by bridge; goal reachable " \
+                   "(the relaxation does not rule it out)"
+
+
+def _hue_pixels(png: bytes, style) -> int:
+    """Pixels of a lit surface in ``style``'s hue (within 10 degrees)."""
+    image = Image.open(io.BytesIO(png)).convert("RGB").convert("HSV")
+    hsv = np.asarray(image, dtype=float) / 255
+    hue, strong = hsv[..., 0] * 360, (hsv[..., 1] > 0.45) & (hsv[..., 2] > 0.3)
+    expected = colorsys.rgb_to_hsv(*style.rgb)[0] * 360
+    return int(np.sum(strong & (np.abs((hue - expected + 180) % 360 - 180) < 10)))
+
+
+@pytest.mark.browser
+def test_the_page_draws_the_points_and_the_legend_in_both_colours(tmp_path):
+    pages = {}
+    for name, extra in (("paper", ()), ("compare", ("--compare", "bridge"))):
+        page = tmp_path / f"{name}.html"
+        done = run_cli("reach", EXAMPLES / "bridge.yaml", *extra, "--html", page, "--no-serve", timeout=120)
+        assert done.returncode == 0, done.stderr
+        pages[name] = page
+    shots, titles = {}, {}
+    with Browser(1280, 800) as browser:
+        for name, page in pages.items():
+            browser.open(page.as_uri())
+            browser.evaluate("inchworm.ready")
+            shots[name] = {s.label: _hue_pixels(browser.screenshot(), s) for s in (palette.REACH, palette.REACH_ADDED)}
+            titles[name] = browser.evaluate("document.title")
+        schemes = {url.split(":", 1)[0] for url in browser.requests()}
+    assert schemes <= {"file", "data"}
+    reach, added = palette.REACH.label, palette.REACH_ADDED.label
+    assert shots["paper"][reach] > 3000 and shots["paper"][added] < 50, shots
+    assert shots["compare"][reach] > 2000 and shots["compare"][added] > 3 * shots["compare"][reach], shots
+    assert "paper: 76 points · goal unreachable" in titles["paper"]
+    assert "paper+bridge: 354 points (+278 by bridge) · goal reachable" in titles["compare"]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from inchworm.compiler import pddl
 from inchworm.compiler.fdr import write_fdr
+from inchworm.compiler.reach import reach_map
 from inchworm.compiler.variants import LiftedAction, Variant
 from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import ground
@@ -76,6 +77,7 @@ def task_stats(problem: Problem, actions: tuple[LiftedAction, ...], variant: Var
         "fact_bits": fact_bits(problem, variant),
         "paper_state_bits": paper_state_bits(variant, X) if cubic and problem.robots == X else None,
         "obstacle_cells": len(problem.obstacles),
+        "reachable_points": reach_map(problem, actions, variant).count,
         "terrain_meshes": len(problem.terrain.surfaces),
         "terrain_load_seconds": round(problem.terrain.load_seconds, 4),
         "voxelise_seconds": round(problem.terrain.voxelise_seconds, 4),
