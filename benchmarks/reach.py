@@ -3,16 +3,17 @@
 Two sets of tasks, each unreachable with its packs:
 
 - ``high``: an empty GS^3 room, one aperture at (0, 0, 1) along x, the target in the middle of
-  the room, ``paper`` alone (its structure never rises off the floor), GS 20-150;
+  the room, ``paper`` alone (its structure never rises off the floor), GS 10-150;
 - ``sealed``: the same room with ``paper`` + ``bridge`` (whose structure fills the room), the
-  target inside a sealed hollow box of obstacles, GS 12-40.
+  target inside a sealed hollow box of obstacles, GS 8-40.
 
 For each task: ``unreachable_reason`` (what ``plan`` runs before searching; loading excluded,
-median of ``--repeats``), and once Fast Downward's translator on the CaCo PDDL of the same task
+median of ``--repeats``, wall-clock and this process's CPU time: on a shared machine the CPU
+time is what an idle one would take), and once Fast Downward's translator on the CaCo PDDL of the same task
 with a time limit (the time it takes before any search could start). Prints a table and
 writes benchmarks/results/reach.csv.
 
-    python benchmarks/reach.py [--quick] [--repeats 3] [--translator-limit 120] [--translator-gs 60]
+    python benchmarks/reach.py [--quick] [--repeats 3] [--translator-limit 300] [--translator-gs 20]
 """
 
 from __future__ import annotations
@@ -34,8 +35,8 @@ from inchworm.compiler.reach import unreachable_reason  # noqa: E402
 from inchworm.planner.translator import run_translator  # noqa: E402
 from inchworm.task import load  # noqa: E402
 
-SETS = {"high": (("paper",), [20, 40, 60, 100, 150]), "sealed": (("paper", "bridge"), [12, 20, 30, 40])}
-QUICK = {"high": [20, 40, 60, 100, 150], "sealed": [12, 20, 30]}
+SETS = {"high": (("paper",), [10, 15, 20, 40, 60, 100, 150]), "sealed": (("paper", "bridge"), [8, 10, 12, 20, 30, 40])}
+QUICK = {"high": [10, 20, 60, 100, 150], "sealed": [8, 12, 20]}
 BIG = {"grid_cells": 4_000_000, "ground_operators": 400_000_000}
 
 
@@ -56,11 +57,12 @@ def measure(family: str, gs: int, packs: tuple[str, ...], repeats: int, translat
         path = Path(work) / f"{family}{gs}.yaml"
         path.write_text(problem_text(family, gs))
         task = load(path, packs)
-        times, line = [], None
+        times, cpu, line = [], [], None
         for _ in range(repeats):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             line = unreachable_reason(task.problem, task.specs, seconds=None)
             times.append(time.perf_counter() - start)
+            cpu.append(time.process_time() - start_cpu)
         if line is None:
             raise AssertionError(f"{family} GS {gs}: the relaxation did not prove the goal unreachable")
         seconds, status = None, f"not run (GS > {translator_gs})"
@@ -70,6 +72,7 @@ def measure(family: str, gs: int, packs: tuple[str, ...], repeats: int, translat
             seconds, status = round(run.seconds, 2), run.status
     ours = statistics.median(times)
     return {"family": family, "gs": gs, "packs": "+".join(packs), "relaxation_s": round(ours, 3),
+            "relaxation_cpu_s": round(statistics.median(cpu), 3),
             "translator_s": seconds, "translator_status": status,
             "ratio": round(seconds / ours, 1) if status == "ok" else None, "reason": line}
 
@@ -78,12 +81,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer sizes of the sealed set")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--translator-limit", type=float, default=120.0, metavar="S")
-    parser.add_argument("--translator-gs", type=int, default=60, metavar="GS",
+    parser.add_argument("--translator-limit", type=float, default=300.0, metavar="S")
+    parser.add_argument("--translator-gs", type=int, default=20, metavar="GS",
                         help="run the translator up to this size (beyond, it runs out of any sensible time)")
     args = parser.parse_args()
     rows = []
-    print(f"{'task':<14} {'packs':<13} {'relaxation s':>12} {'translator s':>13}  ratio")
+    print(f"{'task':<14} {'packs':<13} {'relaxation s':>12} {'(CPU s)':>8} {'translator s':>13}  ratio")
     for family, (packs, sizes) in SETS.items():
         for gs in (QUICK[family] if args.quick else sizes):
             row = measure(family, gs, packs, args.repeats, args.translator_limit, args.translator_gs)
@@ -92,8 +95,8 @@ def main() -> None:
             shown = f"{row['translator_s']:.2f}" if status == "ok" else \
                 status if row["translator_s"] is None else f">{row['translator_s']:.0f} ({status})"
             ratio = f"{row['ratio']}x" if row["ratio"] is not None else "-"
-            print(f"{family + ' GS ' + str(gs):<14} {row['packs']:<13} {row['relaxation_s']:>12.3f} {shown:>13}  {ratio}",
-                  flush=True)
+            print(f"{family + ' GS ' + str(gs):<14} {row['packs']:<13} {row['relaxation_s']:>12.3f} "
+                  f"{row['relaxation_cpu_s']:>8.3f} {shown:>13}  {ratio}", flush=True)
     ratios = [r["ratio"] for r in rows if r["ratio"] is not None]
     print(f"median relaxation {statistics.median(r['relaxation_s'] for r in rows):.3f} s, "
           f"slowest {max(r['relaxation_s'] for r in rows):.3f} s; median ratio "

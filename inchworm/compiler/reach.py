@@ -100,6 +100,12 @@ def _near_sides(size: np.ndarray, low: np.ndarray, high: np.ndarray, first: np.n
     return (low > 0) & (first <= margin), (high < size - 1) & (last >= extent - 1 - margin)
 
 
+def _reach_per_axis(layouts: tuple[Layout, ...]) -> np.ndarray:
+    """Per axis, the largest distance of any cell an action touches from its origin."""
+    offsets = np.array([o for lay in layouts for o in lay.offsets() + lay.action.schema.after], dtype=np.int64)
+    return np.abs(offsets.reshape(-1, 3)).max(axis=0, initial=0)
+
+
 def _needs_nothing(layouts: tuple[Layout, ...]) -> bool:
     """Some action needs no fact at all: it may apply anywhere it fits, so the box cannot start small."""
     return any(not (lay.mover or lay.supported or lay.occupied or lay.before) for lay in layouts)
@@ -113,13 +119,13 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
     """``relaxed_reach`` in a box that gives the same fixpoint as the whole grid; and the box's low corner.
 
     The box starts around the apertures and the structure; when a fact comes within two action
-    reaches of one of its sides inside the grid, the exploration is abandoned and the box
-    doubled on that side. ``stop(transit, supported, poses, space, low)`` may end the
+    reaches (per axis) of one of its sides inside the grid, the exploration is abandoned and
+    the box extended to the grid's end on that side. ``stop(transit, supported, poses, space, low)`` may end the
     exploration early; its masks are over the box's padded ``space``, whose cell (0, 0, 0) is
     the grid's ``low``.
     """
     layouts = layouts_of(actions, variant)
-    margin = 2 * space_of(problem, layouts, variant).pad + ROBOT_LENGTH
+    margin = 2 * _reach_per_axis(layouts) + ROBOT_LENGTH
     size = np.array(problem.size)
     seeds = _seed_cells(problem)
     if _needs_nothing(layouts):
@@ -145,9 +151,8 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
             return reach, low
         first, last = _fact_bounds(reach)
         near_low, near_high = _near_sides(size, low, high, first, last, margin)
-        step = np.maximum(high - low + 1, 2 * margin)
-        low = np.where(near_low, np.maximum(low - step, 0), low)
-        high = np.where(near_high, np.minimum(high + step, size - 1), high)
+        low = np.where(near_low, 0, low)
+        high = np.where(near_high, size - 1, high)
 
 
 def _grid(mask: np.ndarray, space: Space) -> np.ndarray:
@@ -305,27 +310,28 @@ def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
     return [part for part in goal_parts(problem) if not part.holds(found)]
 
 
-PRECHECK_SECONDS = 5.0  # at most, and at most a quarter of the time left
-PRECHECK_SHARE = 0.25
+PRECHECK_SECONDS = 5.0  # of CPU time at most (a loaded machine must not lose the answer), and
+PRECHECK_SHARE = 0.25  # at most this share of the wall-clock time left
 
 
 def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_left: float | None = None,
                        seconds: float | None = PRECHECK_SECONDS) -> str | None:
     """``no plan: ...`` when the relaxation proves some goal part never holds; None when it may hold.
 
-    The exploration stops as soon as every goal part holds, and after ``seconds`` or a quarter of
-    ``time_left`` (then None: nothing proven; ``seconds=None``: no limit). Sound: docs/assembly.md,
-    "Why an unreachable goal has no plan".
+    The exploration stops as soon as every goal part holds, after ``seconds`` of CPU time
+    (``None``: no limit) and after a quarter of the wall-clock ``time_left``; then it returns
+    None: nothing proven. Sound: docs/assembly.md, "Why an unreachable goal has no plan".
     """
     parts = goal_parts(problem)
     if not parts:
         return None
-    if seconds is not None and time_left is not None:
-        seconds = min(seconds, max(time_left, 0.0) * PRECHECK_SHARE)
-    deadline = None if seconds is None else time.monotonic() + seconds
+    cpu_deadline = None if seconds is None else time.process_time() + seconds
+    wall_deadline = None if time_left is None else time.monotonic() + max(time_left, 0.0) * PRECHECK_SHARE
 
     def stop(transit, support, poses, space, low) -> bool:
-        if deadline is not None and time.monotonic() > deadline:
+        if cpu_deadline is not None and time.process_time() > cpu_deadline:
+            return True
+        if wall_deadline is not None and time.monotonic() > wall_deadline:
             return True
         return all(_part_holds(p, PRECHECK, (transit, support, poses), space, low) for p in parts)
 

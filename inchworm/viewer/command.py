@@ -129,11 +129,19 @@ def _serve(server: Server, scene: Scene) -> ExitCode:
 def _present(task: Task, states: list[State], labels: list[str], html: str | Path | None,
              png: str | Path | None, unit: str = "step") -> tuple[Server, Scene]:
     """Start meshcat's server, draw the scene, and write the page or its screenshot when asked."""
-    from inchworm.viewer.page import standalone
-    from inchworm.viewer.scene import build_scene, draw
-    from inchworm.viewer.server import start as start_server
+    from inchworm.viewer.scene import build_scene
 
     scene = build_scene(task.problem, states, labels, unit)
+    return publish(scene, html, png), scene
+
+
+def publish(scene: Scene, html: str | Path | None = None, png: str | Path | None = None,
+            state: int | str = "end") -> Server:
+    """Start meshcat's server with ``scene`` drawn; write its standalone page, or its PNG at ``state``, when asked."""
+    from inchworm.viewer.page import standalone
+    from inchworm.viewer.scene import draw
+    from inchworm.viewer.server import start as start_server
+
     server = start_server()
     try:
         draw(server.vis, scene)
@@ -142,11 +150,11 @@ def _present(task: Task, states: list[State], labels: list[str], html: str | Pat
             if html is not None:
                 _write(Path(html), page)
             if png is not None:
-                _write(Path(png), screenshot(page))
+                _write(Path(png), screenshot(page, state))
     except BaseException:
         server.stop()
         raise
-    return server, scene
+    return server
 
 
 def show(task: Task, plan: PlanLike | None = None, html: str | Path | None = None,

@@ -19,7 +19,7 @@ from inchworm.model.problem import Problem
 from inchworm.task import Task, load
 from inchworm.viewer import meshes, palette
 from inchworm.viewer.browser import chromium
-from inchworm.viewer.command import _serve, _write, screenshot
+from inchworm.viewer.command import _serve, publish
 from inchworm.viewer.hud import legend_panel, text_panel
 from inchworm.viewer.palette import Style
 from inchworm.viewer.scene import (
@@ -131,10 +131,6 @@ def build_reach_scene(comparison: Comparison) -> Scene:
 def reach_command(problem: str, actions: list[str], variant: str, extra: list[str] | None,
                   html: str | None = None, png: str | None = None, no_serve: bool = False) -> int:
     """Print the counts; then write the page or the PNG, and serve the scene until Ctrl-C unless ``no_serve``."""
-    from inchworm.viewer.page import standalone
-    from inchworm.viewer.scene import draw
-    from inchworm.viewer.server import start as start_server
-
     if png is not None:
         chromium()
     comparison = compare(problem, actions, variant, extra)
@@ -143,15 +139,8 @@ def reach_command(problem: str, actions: list[str], variant: str, extra: list[st
     if no_serve and html is None and png is None:
         return ExitCode.OK
     scene = build_reach_scene(comparison)
-    server = start_server()
+    server = publish(scene, html, png, 0)
     try:
-        draw(server.vis, scene)
-        if html is not None or png is not None:
-            page = standalone(server.vis.static_html(), scene)
-            if html is not None:
-                _write(Path(html), page)
-            if png is not None:
-                _write(Path(png), screenshot(page, 0))
         return ExitCode.OK if no_serve else _serve(server, scene)
     finally:
         server.stop()
