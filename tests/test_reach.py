@@ -86,19 +86,21 @@ def random_tasks(count: int, seed: int, directory: Path):
         yield task
 
 
+def _grid(reach, mask: np.ndarray) -> np.ndarray:
+    p = reach.space.pad
+    return mask.reshape(reach.space.shape)[p:-p, p:-p, p:-p]
+
+
 @pytest.mark.parametrize("name", ["bridge", "cube", "pipe", "reach8", "terrain"])
 def test_the_box_gives_the_whole_grids_fixpoint(name):
     for packs in PACKS:
         task = inchworm.load(EXAMPLES / f"{name}.yaml", packs)
-        boxed, low = boxed_reach(task.problem, task.actions, task.variant)
+        boxed, _ = boxed_reach(task.problem, task.actions, task.variant)
         whole = relaxed_reach(task.problem, task.actions, task.variant)
         assert boxed.complete and whole.complete
         found = reach_map(task.problem, task.actions, task.variant)
-        space = whole.space
-        p = space.pad
-        grid = lambda m: m.reshape(space.shape)[p:-p, p:-p, p:-p]  # noqa: E731
-        assert np.array_equal(found.transit, grid(whole.transit))
-        assert np.array_equal(found.structure & ~grid(whole.fixed), grid(whole.structure))
+        assert np.array_equal(found.transit, _grid(whole, whole.transit))
+        assert np.array_equal(found.structure & ~_grid(whole, whole.fixed), _grid(whole, whole.structure))
         assert found.count > 0
 
 

@@ -94,7 +94,7 @@ def _fact_bounds(reach: Reach) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _near_sides(size: np.ndarray, low: np.ndarray, high: np.ndarray, first: np.ndarray, last: np.ndarray,
-                margin: int) -> tuple[np.ndarray, np.ndarray]:
+                margin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per axis: whether box coordinates ``first`` / ``last`` come within ``margin`` of a side inside the grid."""
     extent = high - low + 1
     return (low > 0) & (first <= margin), (high < size - 1) & (last >= extent - 1 - margin)
@@ -114,15 +114,30 @@ def _needs_nothing(layouts: tuple[Layout, ...]) -> bool:
 BoxStop = Callable[[np.ndarray, np.ndarray, np.ndarray, Space, np.ndarray], bool]
 
 
+def _box_watch(space: Space, size: np.ndarray, low: np.ndarray, high: np.ndarray, margin: np.ndarray,
+               stop: BoxStop | None, touched: list[bool]):
+    """relaxed_reach's ``stop`` in a box: a new fact near a side inside the grid (noted in ``touched``),
+    or the caller's ``stop``."""
+    def ask(transit: np.ndarray, support: np.ndarray, poses: np.ndarray, fresh: np.ndarray) -> bool:
+        coords = space.coords(fresh)
+        near_low, near_high = _near_sides(size, low, high, coords, coords, margin)
+        if (near_low | near_high).any():
+            touched.append(True)
+            return True
+        return stop is not None and stop(transit, support, poses, space, low)
+
+    return ask
+
+
 def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
                 stop: BoxStop | None = None) -> tuple[Reach, np.ndarray]:
     """``relaxed_reach`` in a box that gives the same fixpoint as the whole grid; and the box's low corner.
 
     The box starts around the apertures and the structure; when a fact comes within two action
     reaches (per axis) of one of its sides inside the grid, the exploration is abandoned and
-    the box extended to the grid's end on that side. ``stop(transit, supported, poses, space, low)`` may end the
-    exploration early; its masks are over the box's padded ``space``, whose cell (0, 0, 0) is
-    the grid's ``low``.
+    the box extended to the grid's end on that side. ``stop(transit, supported, poses, space,
+    low)`` may end the exploration early; its masks are over the box's padded ``space``, whose
+    cell (0, 0, 0) is the grid's ``low``.
     """
     layouts = layouts_of(actions, variant)
     margin = 2 * _reach_per_axis(layouts) + ROBOT_LENGTH
@@ -135,17 +150,8 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
         high = np.minimum(seeds.max(axis=0) + margin + 1, size - 1)
     while True:
         boxed = problem if (low == 0).all() and (high == size - 1).all() else crop(problem, low, high)
-        space, corner = space_of(boxed, layouts, variant), low
-        touched = []
-
-        def ask(transit: np.ndarray, support: np.ndarray, poses: np.ndarray, fresh: np.ndarray) -> bool:
-            coords = space.coords(fresh)
-            near_low, near_high = _near_sides(size, corner, high, coords, coords, margin)
-            if (near_low | near_high).any():
-                touched.append(True)
-                return True
-            return stop is not None and stop(transit, support, poses, space, corner)
-
+        touched: list[bool] = []
+        ask = _box_watch(space_of(boxed, layouts, variant), size, low, high, margin, stop, touched)
         reach = relaxed_reach(boxed, actions, variant, ask)
         if not touched:
             return reach, low

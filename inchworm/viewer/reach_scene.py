@@ -65,7 +65,8 @@ class Comparison:
     def lines(self) -> list[str]:
         """The counts and the goal's verdict, one line per map."""
         cells = int(np.prod(self.problem.size))
-        lines = [f"{self.base_packs}: {self.base.count} reachable points of {cells}; " + self._goal(self.base, self.base_packs)]
+        lines = [f"{self.base_packs}: {self.base.count} reachable points of {cells}; "
+                 + self._goal(self.base, self.base_packs)]
         if self.extended is not None:
             both = f"{self.base_packs}+{self.extra_packs}"
             lines.append(f"{both}: {self.extended.count} reachable points, {len(self.added)} added by "
@@ -74,7 +75,9 @@ class Comparison:
 
     def short_lines(self) -> list[str]:
         """The counts and verdicts as the picture labels them."""
-        verdict = lambda found: "goal unreachable" if missing_parts(self.problem, found) else "goal reachable"  # noqa: E731
+        def verdict(found: ReachMap) -> str:
+            return "goal unreachable" if missing_parts(self.problem, found) else "goal reachable"
+
         lines = [f"{self.base_packs}: {self.base.count} points · {verdict(self.base)}"]
         if self.extended is not None:
             lines.append(f"{self.base_packs}+{self.extra_packs}: {self.extended.count} points "
@@ -106,7 +109,8 @@ def _hud(name: str, comparison: Comparison, styles: list[Style]) -> list[HudPart
     label = text_panel([f"{name}: the reach map"] + comparison.short_lines())
     scale = min(1.0, HUD_MAX_WIDTH / label.width)
     label_y = legend_y + legend.height * legend_scale / 2 + HUD_MARGIN / 2 + label.height * scale / 2
-    return [HudPart(f"{HUD}/legend", legend, legend_y, legend_scale), HudPart(f"{HUD}/labels/0000", label, label_y, scale)]
+    return [HudPart(f"{HUD}/legend", legend, legend_y, legend_scale),
+            HudPart(f"{HUD}/labels/0000", label, label_y, scale)]
 
 
 def build_reach_scene(comparison: Comparison) -> Scene:
