@@ -316,8 +316,8 @@ def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
     return [part for part in goal_parts(problem) if not part.holds(found)]
 
 
-PRECHECK_SECONDS = 5.0  # of CPU time at most (a loaded machine must not lose the answer), and
-PRECHECK_SHARE = 0.25  # at most this share of the wall-clock time left
+PRECHECK_SECONDS = 3.0  # of CPU time at most (a loaded machine must not lose the answer), and
+PRECHECK_SHARE = 0.1  # at most this share of the wall-clock time left
 
 
 def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_left: float | None = None,
@@ -325,7 +325,7 @@ def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_lef
     """``no plan: ...`` when the relaxation proves some goal part never holds; None when it may hold.
 
     The exploration stops as soon as every goal part holds, after ``seconds`` of CPU time
-    (``None``: no limit) and after a quarter of the wall-clock ``time_left``; then it returns
+    (``None``: no limit) and after a tenth of the wall-clock ``time_left``; then it returns
     None: nothing proven. Sound: docs/assembly.md, "Why an unreachable goal has no plan".
     """
     parts = goal_parts(problem)
