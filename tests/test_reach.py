@@ -104,6 +104,17 @@ def test_the_box_gives_the_whole_grids_fixpoint(name):
         assert found.count > 0
 
 
+@pytest.mark.parametrize("name", ["bridge", "cube"])
+def test_every_variant_reaches_the_same_points_and_poses(name):
+    """Why the pre-check may run in CaCo alone: the variants fold and name, they do not move differently."""
+    for packs in PACKS:
+        maps = [inchworm.load(EXAMPLES / f"{name}.yaml", packs, v).reach_map() for v in ("caco", "ncaco", "canco", "ncanco")]
+        for other in maps[1:]:
+            assert np.array_equal(other.transit, maps[0].transit)
+            assert np.array_equal(other.structure, maps[0].structure)
+            assert np.array_equal(other.poses, maps[0].poses)
+
+
 def test_the_bridge_with_paper_alone_gives_the_reason():
     task = inchworm.load(EXAMPLES / "bridge.yaml", ["paper"])
     assert unreachable_reason(task.problem, task.specs) == (
