@@ -215,3 +215,15 @@ def test_the_page_draws_the_points_and_the_legend_in_both_colours(tmp_path):
     assert shots["compare"][reach] > 2000 and shots["compare"][added] > 3 * shots["compare"][reach], shots
     assert "paper: 76 points · goal unreachable" in titles["paper"]
     assert "paper+bridge: 354 points (+278 by bridge) · goal reachable" in titles["compare"]
+
+
+@pytest.mark.slow
+def test_a_high_target_at_gs_100_is_refused_before_any_search(tmp_path):
+    """paper never leaves the floor: the pre-check answers in about a CPU second, where the translator
+    alone would take minutes on this million-cell task (benchmarks/reach.py)."""
+    problem = tmp_path / "high100.yaml"
+    problem.write_text("grid: 100\nrobots: 100\napertures: [{at: [0, 0, 1], axis: x}]\ngoal: {reach: [50, 50, 50]}\n")
+    done = run_cli("plan", problem, "--planner", "fd", "--time-limit", "120", "-o", tmp_path / "out", timeout=200)
+    assert done.returncode == ExitCode.NO_PLAN, done.stdout + done.stderr
+    assert done.stderr.strip() == ("no plan: no connector can reach any point next to (50, 50, 50) with paper from "
+                                   "the aperture at (0, 0, 1); nearest reachable: (50, 50, 1) (49 steps away)")
