@@ -194,6 +194,7 @@ def _hue_pixels(png: bytes, style) -> int:
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_the_page_draws_the_points_and_the_legend_in_both_colours(tmp_path):
     pages = {}
     for name, extra in (("paper", ()), ("compare", ("--compare", "bridge"))):
