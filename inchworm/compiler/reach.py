@@ -7,7 +7,7 @@ robots, free-cell preconditions dropped except for cells never freed) and adds t
 - the fixpoint is computed in a box around the apertures that grows until no reached fact lies
   within two action reaches of a side of the box inside the grid: the same fixpoint as on the
   whole grid (docs/assembly.md, "Why an unreachable goal has no plan"), at the cost of the
-  points reached rather than of the grid;
+  box the reach spans rather than of the whole grid (a floor slab for ``paper``);
 - ``unreachable_reason``: one line when the relaxation proves that a goal part never holds.
 """
 
