@@ -130,14 +130,15 @@ def _box_watch(space: Space, size: np.ndarray, low: np.ndarray, high: np.ndarray
 
 
 def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
-                stop: BoxStop | None = None) -> tuple[Reach, np.ndarray]:
+                stop: BoxStop | None = None, max_actions: int | None = None) -> tuple[Reach | None, np.ndarray]:
     """``relaxed_reach`` in a box that gives the same fixpoint as the whole grid; and the box's low corner.
 
     The box starts around the apertures and the structure; when a fact comes within two action
     reaches (per axis) of one of its sides inside the grid, the exploration is abandoned and
     the box extended to the grid's end on that side. ``stop(transit, supported, poses, space,
     low)`` may end the exploration early; its masks are over the box's padded ``space``, whose
-    cell (0, 0, 0) is the grid's ``low``.
+    cell (0, 0, 0) is the grid's ``low``. None instead of a Reach when a box would hold more than
+    ``max_actions`` candidate ground actions (lifted actions x cells): the memory it would take.
     """
     layouts = layouts_of(actions, variant)
     margin = 2 * _reach_per_axis(layouts) + ROBOT_LENGTH
@@ -149,6 +150,8 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
         low = np.maximum(seeds.min(axis=0) - margin - 1, 0)
         high = np.minimum(seeds.max(axis=0) + margin + 1, size - 1)
     while True:
+        if max_actions is not None and len(layouts) * int(np.prod(high - low + 1)) > max_actions:
+            return None, low
         boxed = problem if (low == 0).all() and (high == size - 1).all() else crop(problem, low, high)
         touched: list[bool] = []
         ask = _box_watch(space_of(boxed, layouts, variant), size, low, high, margin, stop, touched)
@@ -205,6 +208,7 @@ def _reach_map(problem: Problem, reach: Reach, low: np.ndarray, variant: Variant
 def reach_map(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> ReachMap:
     """What some build from the apertures could ever touch with these actions (unlimited robots)."""
     reach, low = boxed_reach(problem, actions, variant)
+    assert reach is not None
     return _reach_map(problem, reach, low, variant)
 
 
@@ -318,6 +322,7 @@ def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
 
 PRECHECK_SECONDS = 3.0  # of CPU time at most (a loaded machine must not lose the answer), and
 PRECHECK_SHARE = 0.1  # at most this share of the wall-clock time left
+PRECHECK_ACTIONS = 60_000_000  # candidate ground actions in a box at most: about 500 MB
 
 
 def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_left: float | None = None,
@@ -325,8 +330,9 @@ def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_lef
     """``no plan: ...`` when the relaxation proves some goal part never holds; None when it may hold.
 
     The exploration stops as soon as every goal part holds, after ``seconds`` of CPU time
-    (``None``: no limit) and after a tenth of the wall-clock ``time_left``; then it returns
-    None: nothing proven. Sound: docs/assembly.md, "Why an unreachable goal has no plan".
+    (``None``: no limit), after a tenth of the wall-clock ``time_left``, and before a box of
+    more than PRECHECK_ACTIONS candidate actions (with ``seconds``); then it returns None:
+    nothing proven. Sound: docs/assembly.md, "Why an unreachable goal has no plan".
     """
     parts = goal_parts(problem)
     if not parts:
@@ -342,8 +348,8 @@ def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_lef
         return all(_part_holds(p, PRECHECK, (transit, support, poses), space, low) for p in parts)
 
     actions = lifted_actions(specs, PRECHECK)
-    reach, low = boxed_reach(problem, actions, PRECHECK, stop)
-    if not reach.complete:
+    reach, low = boxed_reach(problem, actions, PRECHECK, stop, None if seconds is None else PRECHECK_ACTIONS)
+    if reach is None or not reach.complete:
         return None
     found = _reach_map(problem, reach, low, PRECHECK)
     missing = missing_parts(problem, found)
