@@ -14,7 +14,7 @@ from PIL import Image
 
 from conftest import EXAMPLES, run_cli
 import inchworm
-from inchworm.compiler.reach import boxed_reach, reach_map, unreachable_reason
+from inchworm.compiler.reach import boxed_reach, missing_parts, reach_map, unreachable_reason
 from inchworm.compiler.reachability import relaxed_reach
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
 from inchworm.planner import PlanOptions
@@ -228,3 +228,21 @@ def test_a_high_target_at_gs_100_is_refused_before_any_search(tmp_path):
     assert done.returncode == ExitCode.NO_PLAN, done.stdout + done.stderr
     assert done.stderr.strip() == ("no plan: no connector can reach any point next to (50, 50, 50) with paper from "
                                    "the aperture at (0, 0, 1); nearest reachable: (50, 50, 1) (49 steps away)")
+
+
+@pytest.mark.slow
+def test_the_authoring_table_is_what_reach_counts():
+    """docs/authoring.md, "What bridge adds to paper": every example's row, recomputed."""
+    doc = (EXAMPLES.parent / "docs" / "authoring.md").read_text()
+    section = doc.split("### What bridge adds to paper", 1)[1].split("\n#", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    assert sorted(r.split("`")[1] for r in rows) == sorted(p.name for p in EXAMPLES.glob("*.yaml"))
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        paper = inchworm.load(EXAMPLES / cells[0].strip("`"), ["paper"])
+        both = inchworm.load(EXAMPLES / cells[0].strip("`"), ["paper", "bridge"])
+        base, more = paper.reach_map(), both.reach_map()
+        counts = [int(c.strip("*").replace(",", "")) for c in cells[2:5]]
+        assert counts == [base.count, more.count, int((more.points & ~base.points).sum())], row
+        verdicts = ["no" if missing_parts(t.problem, m) else "yes" for t, m in ((paper, base), (both, more))]
+        assert cells[5:7] == verdicts, row
