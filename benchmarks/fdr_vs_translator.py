@@ -99,7 +99,7 @@ def _log_value(log: str, pattern: str) -> str:
 
 def search(sas: Path, time_limit: float, memory_mb: int) -> dict:
     from inchworm.errors import PlannerError
-    from inchworm.planner import run_planner
+    from inchworm.planner.fast_downward import run_planner
 
     try:
         result = run_planner([sas], "lama", time_limit, memory_mb)
@@ -118,7 +118,7 @@ def measure(gs: int, args: argparse.Namespace, translator: bool) -> dict:
     from inchworm.compiler.variants import VARIANTS, lifted_actions
     from inchworm.dsl.packs import load_actions
     from inchworm.model.problem import load_problem
-    from inchworm.planner.translator import run_translator
+    from inchworm.compiler.translator import run_translator
 
     packs, _, _, search_max = SETS[args.set]
     robots = robots_for(gs)

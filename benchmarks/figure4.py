@@ -23,7 +23,7 @@ from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import load_actions
 from inchworm.dsl.source import parse_yaml
 from inchworm.model.problem import Problem, parse_problem
-from inchworm.planner.translator import run_translator
+from inchworm.compiler.translator import run_translator
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import describe  # noqa: E402

@@ -84,7 +84,7 @@ def measure(name: str, family: str, gs: int, path: Path, packs: tuple[str, ...],
         result = task.plan(planner=planner, via="fdr", time_limit=time_limit, memory_limit=4000)
     except InchwormError as error:
         return {**row, "status": type(error).__name__ + ": " + str(error).splitlines()[0][:80]}
-    steps = list(result.simulator_steps)
+    steps = list(result.steps)
     schedule, checked = schedule_plan(task.problem, steps, task.variant.name)
     assert checked.ok, checked.reason
     figures = schedule.summary()

@@ -11,6 +11,7 @@ import pytest
 
 from inchworm.dsl.packs import load_actions
 from inchworm.errors import ExitCode
+from inchworm.processes import children
 from inchworm.model.problem import Problem, load_problem
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,12 +66,4 @@ def cli():
 
 def child_processes(pid: int) -> list[int]:
     """The processes whose parent is ``pid`` (Linux /proc)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            found.append(int(stat.parent.name))
-    return found
+    return children(pid)

@@ -66,8 +66,9 @@ def test_plan_forms_read_into_the_same_steps(tmp_path):
     plan_file = tmp_path / "plan.txt"
     plan_file.write_text(result.text())
     labels = [s.label for s in task.steps(result)]
-    assert labels == list(result.steps)
-    assert [s.label for s in task.steps(plan_file)] == labels == [s.label for s in task.steps(list(result.steps))]
+    assert labels == list(result.labels)
+    assert [s.label for s in task.steps(plan_file)] == labels == [s.label for s in task.steps(list(result.labels))]
+    assert task.steps(list(result.steps)) == list(result.steps)
     assert task.validate(plan_file).states == result.states
 
 

@@ -27,7 +27,7 @@ from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import load_actions
 from inchworm.model.grounding import WorldMasks, ground_origins
 from inchworm.model.problem import load_problem
-from inchworm.planner import run_planner
+from inchworm.planner.fast_downward import run_planner
 from inchworm.simulator import replay
 
 Fact = tuple[int, int]

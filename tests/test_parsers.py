@@ -17,7 +17,7 @@ from tarski.io import PDDLReader as TarskiReader
 import inchworm
 from conftest import EXAMPLES
 from inchworm.compiler.variants import VARIANTS
-from inchworm.planner.translator import run_translator
+from inchworm.compiler.translator import run_translator
 
 PACKS = ("paper", "bridge")  # a domain of both packs holds every action of either
 FORMS = """\

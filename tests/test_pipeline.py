@@ -184,4 +184,4 @@ def test_the_planner_pipelines_what_it_returns(cube):
 def test_pipeline_false_returns_the_search_plan_as_found(cube):
     task, _, actions = cube
     plain = task.plan(planner="assembly", time_limit=120, pipeline=False)
-    assert [s.action for s in plain.simulator_steps] == list(actions)
+    assert [s.action for s in plain.steps] == list(actions)

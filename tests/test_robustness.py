@@ -20,6 +20,7 @@ from conftest import EXAMPLES
 from inchworm.cli.main import main
 from inchworm.errors import ExitCode
 from inchworm.files import TEMPORARY_SUFFIX, write_atomic
+from inchworm.processes import alive, command_line, descendants
 
 HEAD = "grid: 6\nrobots: 4\napertures: [{at: [0, 0, 1], axis: x}]\n"
 GOOD = HEAD + "goal: {reach: [5, 3, 0]}\n"
@@ -283,37 +284,6 @@ def test_positions_inside_strings(displacement, where, tmp_path, capsys):
 
 # --- signals and temporaries --------------------------------------------------------------------------
 
-def _descendants(pid: int) -> set[int]:
-    parents: dict[int, int] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            parents[int(entry.name)] = int(fields[1])
-    found, frontier = set(), {pid}
-    while frontier:
-        frontier = {child for child, parent in parents.items() if parent in frontier} - found
-        found |= frontier
-    return found
-
-
-def _running(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state not in ("Z", "X")
-
-
-def _command_line(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-    except OSError:
-        return ""
-
-
 def _start(args: list, tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     scratch = tmp_path / "tmp"
     scratch.mkdir(exist_ok=True)
@@ -342,15 +312,15 @@ def test_a_signal_stops_fast_downward_and_removes_temporaries(number, code, tmp_
     out = tmp_path / "out"
     process, scratch = _start(["plan", problem, "--planner", "fd", "--search", "astar-blind", "-o", out, "--time-limit", "600"],
                               tmp_path)
-    searching = lambda: any("downward" in _command_line(p) and "fast-downward.py" not in _command_line(p)  # noqa: E731
-                            for p in _descendants(process.pid))
+    searching = lambda: any("downward" in command_line(p) and "fast-downward.py" not in command_line(p)  # noqa: E731
+                            for p in descendants(process.pid))
     assert _wait_for(searching, 300), process.communicate()
-    planners = _descendants(process.pid)
+    planners = descendants(process.pid)
     process.send_signal(number)
     _, err = process.communicate(timeout=120)
     assert process.returncode == code, err
     assert err.splitlines() == ["inchworm: " + ("terminated" if number == signal.SIGTERM else "interrupted")]
-    assert _wait_for(lambda: not any(_running(p) for p in planners), 30), [_command_line(p) for p in planners]
+    assert _wait_for(lambda: not any(alive(p) for p in planners), 30), [command_line(p) for p in planners]
     assert list(scratch.iterdir()) == []
     assert not (out / "plan.txt").exists()
     assert not [p for p in out.iterdir() if p.name.endswith(TEMPORARY_SUFFIX)]

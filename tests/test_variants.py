@@ -12,7 +12,7 @@ from inchworm.compiler.stats import fact_bits, paper_state_bits, pose_count
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.model.grounding import ground
 from inchworm.model.problem import load_problem
-from inchworm.simulator import apply, configuration, goal_reached, initial_state, replay
+from inchworm.simulator import apply, goal_reached, initial_state, physical_key, replay
 
 WORLDS = {
     # a post and a line placed at the start: the vertical actions come into play
@@ -38,7 +38,7 @@ goal: {reach: [7, 5, 0]}
 def variant_key(state, variant):
     """What the variant's planning state distinguishes: identities, and which end is connector 1."""
     if variant.countable and variant.canonical:
-        return configuration(state)
+        return physical_key(state)
     robots = []
     for robot in state.robots:
         cells = robot.cells if not variant.canonical else frozenset(robot.cells)
@@ -69,7 +69,7 @@ def test_all_variants_reach_the_same_configurations(world, configurations_at_lea
                                                      make_problem, paper_specs):
     problem = make_problem(WORLDS[world])
     spaces = {name: reachable(problem, paper_specs, v) for name, v in VARIANTS.items()}
-    configurations = {name: {configuration(s) for s in space.values()} for name, space in spaces.items()}
+    configurations = {name: {physical_key(s) for s in space.values()} for name, space in spaces.items()}
     assert len(configurations["caco"]) >= configurations_at_least
     for name in ("ncaco", "canco", "ncanco"):
         assert configurations[name] == configurations["caco"], name

@@ -31,6 +31,7 @@ from inchworm.model.geometry import Pose
 from inchworm.model.problem import load_problem
 from inchworm.simulator import Robot, State, replay
 from inchworm.viewer import meshes, palette
+from inchworm.processes import alive
 from inchworm.viewer.browser import Browser
 from inchworm.viewer.scene import build_scene, cover, robot_parts
 
@@ -246,13 +247,6 @@ def _first_line(process: subprocess.Popen, timeout: float) -> str:
     return lines[0]
 
 
-def _gone(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
-    except OSError:
-        return True
-
-
 def test_live_server_serves_the_scene_on_loopback_then_stops(plan10):
     command = [sys.executable, "-m", "inchworm.cli.main", "view", str(REACH10), "--plan", str(plan10)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -285,7 +279,7 @@ def test_live_server_serves_the_scene_on_loopback_then_stops(plan10):
         process.send_signal(signal.SIGINT)
         assert process.wait(timeout=15) == 0
         assert "stopped" in process.stdout.read()
-        assert all(_gone(pid) for pid in servers), "the meshcat server was left running"
+        assert all(not alive(pid) for pid in servers), "the meshcat server was left running"
     finally:
         if process.poll() is None:
             process.kill()

@@ -27,13 +27,14 @@ def load_task(args: argparse.Namespace) -> Task:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from inchworm.planner import PlanOptions
+    from inchworm.planner.base import PlanOptions
 
     started = time.monotonic()  # the wall-clock time limit bounds the whole command, loading included
     task = load_task(args)
     outdir = Path(args.output)
     for stale in ("plan.txt", "schedule.json", "output.sas"):  # never leave old outputs looking like this run's
         (outdir / stale).unlink(missing_ok=True)
+    written = list(task.write_pddl(outdir))
     options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
                           memory_limit=args.memory_limit, workdir=outdir, fd_alias=args.fd_alias,
                           fd_search=args.fd_search, started=started,
@@ -41,13 +42,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = task.plan(options=options)
     plan_file = write_atomic(outdir / "plan.txt", result.text())
     print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
-    written = [outdir / "domain.pddl", outdir / "problem.pddl"]
     written += [outdir / "output.sas"] if (outdir / "output.sas").exists() else []  # Fast Downward read our FDR
     written += [plan_file]
     if args.schedule:
         from inchworm.cli.schedule import summary_line, write_schedule
 
-        schedule = task.schedule(result.simulator_steps)
+        schedule = task.schedule(result.steps)
         written.append(write_schedule(schedule, outdir / "schedule.json"))
         print(summary_line(schedule))
     print("wrote " + ", ".join(map(str, written)))

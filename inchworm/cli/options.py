@@ -8,10 +8,7 @@ import math
 from inchworm import limits
 from inchworm.errors import InputError, quote
 from inchworm.files import output_problem
-
-MAX_SECONDS = 1_000_000  # about 11.6 days; leave --time-limit out for no limit
-MIN_MEGABYTES = 64  # below this Fast Downward's Python driver cannot start
-MAX_MEGABYTES = 1 << 24  # 16 TB
+from inchworm.planner.base import MAX_MEGABYTES, MAX_SECONDS, MIN_MEGABYTES
 
 
 def seconds(text: str) -> float:

@@ -25,7 +25,7 @@ from inchworm.compiler.reachability import ORIGIN, Layout, Reach, relaxed_reach
 from inchworm.compiler.variants import LiftedAction, Variant, angle_names, pose_reps
 from inchworm.model.geometry import Pose
 from inchworm.model.problem import Problem
-from inchworm.simulator import robot_names
+from inchworm.model.state import robot_names
 
 CHUNK = 1 << 15
 HEADER = "begin_version\n3\nend_version\nbegin_metric\n0\nend_metric\n"

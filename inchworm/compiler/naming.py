@@ -18,8 +18,7 @@ from inchworm.errors import InputError, Position, quote
 from inchworm.model.geometry import Cell, add
 from inchworm.model.grounding import GroundAction, Grounding, Schema
 from inchworm.model.problem import Problem
-from inchworm.simulator import State, Step, apply, initial_state
-from inchworm.simulator.lattice import local_failure
+from inchworm.model.state import State, Step, initial_state, local_failure, successor
 
 
 def coord_name(axis: int, value: int) -> str:
@@ -204,6 +203,6 @@ def name_steps(actions: tuple[LiftedAction, ...], variant: Variant, problem: Pro
         if not lifted:
             raise ValueError(f"no lifted action of variant {variant.name} behaves as {ground_action.schema.name}")
         step = namings(lifted, ground_action.origin, variant, state, state.occupancy())[0]
-        state = apply(problem, state, step, check=False)
+        state = successor(problem, state, step)
         steps.append(step)
     return steps

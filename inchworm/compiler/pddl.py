@@ -16,7 +16,7 @@ from inchworm.dsl.expressions import AXES
 from inchworm.errors import escape
 from inchworm.model.geometry import Cell, Pose
 from inchworm.model.problem import Problem
-from inchworm.simulator import Robot, State, initial_state
+from inchworm.model.state import Robot, State, initial_state
 
 REQUIREMENTS = (":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions")
 Typed = tuple[tuple[str, str], ...]  # (name, type) pairs: parameters or objects

@@ -11,7 +11,7 @@ from inchworm.compiler.variants import LiftedAction, Variant
 from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import ground
 from inchworm.model.problem import Problem
-from inchworm.planner.translator import SasSummary, run_translator, summarize_sas
+from inchworm.compiler.translator import SasSummary, run_translator, summarize_sas
 
 
 def paper_state_bits(variant: Variant, gs: int) -> int:

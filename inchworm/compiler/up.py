@@ -11,19 +11,19 @@ from typing import TYPE_CHECKING
 
 from inchworm.compiler import pddl
 from inchworm.compiler.variants import angle_names
-from inchworm.simulator import initial_state
+from inchworm.model.state import initial_state
 
 if TYPE_CHECKING:
     from unified_planning.model import Problem
 
-    from inchworm.task import Task
+    from inchworm.compiler.task import CompiledTask
 
 
 def _name(parameter: str) -> str:
     return parameter.removeprefix("?")
 
 
-def to_up(task: Task) -> Problem:
+def to_up(task: CompiledTask) -> Problem:
     """``task`` as a ``unified_planning.model.Problem`` (needs the ``unified-planning`` package)."""
     try:
         from unified_planning.model import Fluent, InstantaneousAction, Object, Problem

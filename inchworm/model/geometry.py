@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import deque
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from itertools import product
 
@@ -142,3 +144,18 @@ def is_bar(cells: tuple[Cell, ...]) -> bool:
 
 def box(low: Cell, high: Cell) -> list[Cell]:
     return list(product(range(low[0], high[0] + 1), range(low[1], high[1] + 1), range(low[2], high[2] + 1)))
+
+
+def unpowered_bar(anchors: Collection[Cell], bars: Sequence[Sequence[Cell]]) -> int | None:
+    """The index of the first bar with no chain of face-adjacent connectors to an anchor (a powered rail), or None."""
+    owner = {cell: k for k, bar in enumerate(bars) for cell in bar}
+    queue = deque(k for k, bar in enumerate(bars) if any(n in anchors for c in bar for n in neighbours(c)))
+    powered = set(queue)
+    while queue:
+        for cell in bars[queue.popleft()]:
+            for n in neighbours(cell):
+                other = owner.get(n)
+                if other is not None and other not in powered:
+                    powered.add(other)
+                    queue.append(other)
+    return next((k for k in range(len(bars)) if k not in powered), None)

@@ -10,7 +10,7 @@ from inchworm.dsl.expressions import AXES
 from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
 from inchworm import limits
 from inchworm.errors import InputError, quote
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours, unpowered_bar
 from inchworm.model.terrain import HEIGHTMAP_KEYS, MESH_KEYS, Terrain, goal_shape, heightmap_obstacle, join, mesh_obstacle
 
 PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "goal")
@@ -39,6 +39,8 @@ class Goal:
 
 @dataclass(frozen=True)
 class Problem:
+    """A problem file read and checked: the grid, the robots outside, apertures, obstacles, structure and goal."""
+
     path: str
     size: tuple[int, int, int]
     robots: int
@@ -221,12 +223,10 @@ def _check_layout(problem: Problem, items: dict[str, Node], structure_nodes: lis
 
 def _check_powered(problem: Problem, structure_nodes: list[Node]) -> None:
     """Refuse an initial structure that the simulator would find cut off from every powered rail."""
-    from inchworm.simulator.lattice import initial_state, unpowered
-
-    robot = unpowered(problem, initial_state(problem).robots)
-    if robot is not None:
-        node = structure_nodes[problem.structure.index(robot.pose)]
-        raise node.fail(f"robot {robot.pose} is not connected to a powered rail, through other structure "
+    index = unpowered_bar(problem.anchors, [pose.cells() for pose in problem.structure])
+    if index is not None:
+        node = structure_nodes[index]
+        raise node.fail(f"robot {problem.structure[index]} is not connected to a powered rail, through other structure "
                         "robots or directly (every robot must be, at all times)")
 
 

@@ -23,11 +23,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError, PlannerError, Position, quote
+from inchworm.processes import group_running
 from inchworm.progress import Progress
 
+from inchworm.planner.base import Found, PlanOptions
+
 if TYPE_CHECKING:
-    from inchworm.planner import Found, PlanOptions
-    from inchworm.task import Task
+    from inchworm.compiler.task import CompiledTask
 
 
 @dataclass(frozen=True)
@@ -149,21 +151,6 @@ def _signal_group(group: int, number: int) -> bool:
     except (ProcessLookupError, PermissionError):
         return False
     return True
-
-
-def group_running(group: int) -> bool:
-    """Whether a process of ``group`` still runs (zombies waiting for their reaper do not count)."""
-    proc = Path("/proc")
-    if not proc.is_dir():
-        return _signal_group(group, 0)
-    for stat in proc.glob("[0-9]*/stat"):
-        try:
-            state, _parent, pgrp = stat.read_text().rsplit(")", 1)[1].split()[:3]
-        except (OSError, IndexError, ValueError):
-            continue
-        if int(pgrp) == group and state != "Z":
-            return True
-    return False
 
 
 def stop_group(process: subprocess.Popen, grace: float = GRACE) -> None:
@@ -308,21 +295,18 @@ def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | No
     raise PlannerError(f"Fast Downward failed with exit code {code}: {tail}", ExitCode.INTERNAL)
 
 
-def plan_task(task: Task, options: PlanOptions) -> Found:
-    """Fast Downward on the full task: PDDL through its translator, or our direct FDR."""
-    from inchworm.planner import Found
-
+def plan_task(task: CompiledTask, options: PlanOptions) -> Found:
+    """Fast Downward on the full task: PDDL through its translator, or our direct FDR (kept in ``options.workdir``)."""
     config = configuration(options.search, options.fd_alias, options.fd_search)
     progress = Progress(options.progress)
     try:
         with tempfile.TemporaryDirectory(prefix="inchworm-plan-") as scratch:
-            workdir = options.workdir or Path(scratch)
-            progress.show("writing PDDL")
-            domain, problem = task.write_pddl(workdir)
-            inputs = [domain, problem]
             if options.via == "fdr":
                 progress.show("writing FDR")
-                inputs = [task.write_fdr(workdir / "output.sas")]
+                inputs = [task.write_fdr((options.workdir or Path(scratch)) / "output.sas")]
+            else:
+                progress.show("writing PDDL")
+                inputs = list(task.write_pddl(scratch))
             result = run_planner(inputs, time_limit=options.remaining(), memory_limit_mb=options.memory_limit,
                                  config=config, progress=progress)
             if result.plan is None:

@@ -24,9 +24,8 @@ from inchworm.dsl.source import parse_yaml, read_text
 from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
-from inchworm.simulator.lattice import (
-    Replay, State, Step, StepError, apply, check_global, goal_reached, initial_state,
-)
+from inchworm.model.state import State, Step, StepError, goal_reached, initial_state
+from inchworm.simulator.lattice import Replay, apply, check_global
 
 FORMAT = "inchworm-schedule/1"
 OUTSIDE = "outside"  # the footprint token of the robots waiting outside: it orders every insertion

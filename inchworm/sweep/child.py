@@ -19,6 +19,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from inchworm.processes import limit_address_space
+
 if TYPE_CHECKING:
     from inchworm.task import Task
 
@@ -30,11 +32,6 @@ _current = ["generate"]
 def _phase(name: str) -> None:
     _current[0] = name
     print(f"phase {name}", flush=True)
-
-
-def _limit_memory(megabytes: int) -> None:
-    limit = megabytes * 1024 * 1024
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
 def _terminate(signum: int, frame: object) -> None:
@@ -95,10 +92,10 @@ def _other_planner(task: Task, job: dict, deadline: float) -> dict:
 
 def run(job: dict, work: Path) -> dict:
     """Generate (and translate) the task, then search it; the outcome and what was measured."""
-    import inchworm
+    from inchworm.task import load
     from inchworm.errors import InchwormError, LimitError
-    from inchworm.planner import run_planner
-    from inchworm.planner.translator import run_translator, summarize_sas
+    from inchworm.planner.fast_downward import run_planner
+    from inchworm.compiler.translator import run_translator, summarize_sas
 
     _phase("generate")  # the worker's clock starts here, after the imports
     start = time.monotonic()
@@ -106,7 +103,7 @@ def run(job: dict, work: Path) -> dict:
     problem = work / f"{job['instance']}.yaml"
     problem.write_text(job["problem_text"], encoding="utf-8")
     try:
-        task = inchworm.load(problem, job["packs"], job["variant"])
+        task = load(problem, job["packs"], job["variant"])
         if job["planner"] != "fd":
             return _other_planner(task, job, deadline)
         sas = work / "output.sas"
@@ -153,7 +150,7 @@ def main() -> None:
     job = json.load(sys.stdin)
     signal.signal(signal.SIGTERM, _terminate)
     _die_with_parent()
-    _limit_memory(job["memory_limit"])
+    limit_address_space(job["memory_limit"])
     with tempfile.TemporaryDirectory(prefix="inchworm-job-") as work:
         try:
             result = run(job, Path(work))

@@ -24,7 +24,7 @@ import trimesh
 
 from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
-from inchworm.simulator import State, goal_reached
+from inchworm.model.state import State, goal_reached
 from inchworm.viewer import meshes, palette
 from inchworm.viewer.hud import Panel, legend_panel, text_panel
 from inchworm.viewer.palette import Style

@@ -17,6 +17,7 @@ from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import pipelined
 from inchworm.planner.assembly.transit import Moves
+from inchworm.planner.base import Found, PlanOptions
 from inchworm.progress import Progress
 
 PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the parallel schedule
@@ -24,19 +25,14 @@ PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the mini
 PIPELINE_MIN_SECONDS = 0.75
 
 if TYPE_CHECKING:
-    from inchworm.planner import Found, PlanOptions
-    from inchworm.task import Task
+    from inchworm.compiler.task import CompiledTask
 
 
-def plan_assembly(task: Task, options: PlanOptions) -> Found:
+def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     """Plan by deliveries; raises NoPlanError when no one-at-a-time plan exists, LimitError at the time limit."""
-    from inchworm.planner import Found
-
     start = time.monotonic()
     left = options.remaining()
     deadline = None if left is None else start + left
-    if options.workdir is not None:
-        task.write_pddl(options.workdir)
     problem = task.problem
     moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
     progress = Progress(options.progress)

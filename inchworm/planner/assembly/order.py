@@ -28,7 +28,7 @@ from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
 from inchworm.planner.assembly.transit import Moves, Paths, placements, shortest_paths
-from inchworm.simulator import Robot, State, goal_reached, initial_state
+from inchworm.model.state import Robot, State, goal_reached, initial_state
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand

@@ -24,7 +24,8 @@ from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves, applies, carrying, transit_graph
-from inchworm.simulator import Robot, Step, initial_state, replay
+from inchworm.model.state import Robot, Step, initial_state
+from inchworm.simulator import replay
 from inchworm.simulator.schedule import Latest, asap_times, ready, record
 
 def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:

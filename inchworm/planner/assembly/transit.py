@@ -16,8 +16,7 @@ from dataclasses import dataclass
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction, Schema, ground
 from inchworm.model.problem import Problem
-from inchworm.simulator import Robot, State, Step
-from inchworm.simulator.lattice import local_failure
+from inchworm.model.state import Robot, State, Step, local_failure
 
 _WAITING = State((), ("next",))  # what an insertion's check needs: a robot waiting outside
 MOVER = "mover"

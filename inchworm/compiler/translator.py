@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import os
-import resource
 import subprocess
 import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from inchworm.processes import limit_address_space
 
 
 @dataclass(frozen=True)
@@ -54,14 +56,7 @@ class TranslatorRun:
 
 
 def _limit_memory(megabytes: int | None):
-    if megabytes is None:
-        return None
-
-    def apply() -> None:
-        limit = megabytes * 1024 * 1024
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
-    return apply
+    return None if megabytes is None else functools.partial(limit_address_space, megabytes)
 
 
 def run_translator(domain: Path, problem: Path, time_limit: float | None = None,
