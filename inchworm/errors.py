@@ -54,6 +54,8 @@ class Position(NamedTuple):
 
 
 class InchwormError(Exception):
+    """An error that reaches the user as one line and exits with ``exit_code``."""
+
     exit_code = ExitCode.INTERNAL
 
 
@@ -69,6 +71,8 @@ class InputError(InchwormError):
 
 
 class PlannerError(InchwormError):
+    """A planner's failure that is neither a limit nor a proof of no plan, with the exit code to report."""
+
     def __init__(self, message: str, exit_code: ExitCode) -> None:
         self.exit_code = exit_code
         super().__init__(message)

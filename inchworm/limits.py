@@ -21,6 +21,8 @@ ENVIRONMENT = "INCHWORM_LIMITS"
 
 @dataclass(frozen=True)
 class Limits:
+    """Bounds on the size of any input, each refused in one line when exceeded (docs/cli.md, ``--limit``)."""
+
     file_bytes: int = 16_000_000  # one input file (problem, pack or plan)
     yaml_nodes: int = 500_000  # values in one YAML file, every alias expanded
     yaml_depth: int = 64  # nesting of lists and mappings

@@ -17,6 +17,8 @@ TICK = 0.5  # seconds between redraws of the elapsed time
 
 @dataclass
 class Progress:
+    """A status line on stderr for long work, redrawn in place; silent when not enabled."""
+
     enabled: bool
     stream: TextIO = field(default_factory=lambda: sys.stderr)
     started: float = field(default_factory=time.monotonic)

@@ -59,6 +59,8 @@ Condition = Atom | AnyOf
 
 @dataclass(frozen=True)
 class ActionParts:
+    """One lifted action as the PDDL domain writes it: its name, typed parameters, preconditions and effects."""
+
     name: str
     parameters: Typed
     preconditions: tuple[Atom, ...]

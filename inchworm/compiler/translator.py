@@ -48,6 +48,8 @@ def summarize_sas(path: Path) -> SasSummary:
 
 @dataclass(frozen=True)
 class TranslatorRun:
+    """One run of Fast Downward's translator: how it ended, its wall time and peak memory, and the task's sizes."""
+
     ok: bool
     status: str  # "ok", "time limit", "memory limit" or "failed (exit N)"
     seconds: float

@@ -12,6 +12,8 @@ from inchworm.model.grounding import Schema, build_schemas, canonical_schemas
 
 @dataclass(frozen=True)
 class Variant:
+    """One of the four task variants: canonical or non-canonical orientations, countable robots or agents."""
+
     name: str
     canonical: bool
     countable: bool

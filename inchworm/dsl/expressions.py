@@ -39,6 +39,8 @@ class Vec:
 
 @dataclass(frozen=True)
 class LocalDirection:
+    """A signed axis of the mover's local frame: ``+u``, ``-w``..."""
+
     unit: str  # "u", "v" or "w"
     sign: int  # +1 or -1
 
@@ -48,6 +50,8 @@ class LocalDirection:
 
 @dataclass(frozen=True)
 class WorldAxis:
+    """A world axis an action is employable along, with its sign, or both signs."""
+
     axis: str  # "x", "y" or "z"
     sign: int | None  # None: both directions
 

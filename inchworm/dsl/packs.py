@@ -21,6 +21,8 @@ PLUGIN_GROUP = "inchworm.packs"
 
 @dataclass(frozen=True)
 class Pack:
+    """A pack of action specs: where it comes from and the actions it holds."""
+
     name: str
     path: Path
     actions: tuple[ActionSpec, ...]

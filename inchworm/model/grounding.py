@@ -52,6 +52,8 @@ class Schema:
 
 @dataclass(frozen=True)
 class GroundAction:
+    """A schema at an origin: the cells one ground action reads and writes, in world coordinates."""
+
     schema: Schema
     origin: Cell
 

@@ -92,6 +92,8 @@ def driver_path() -> Path:
 
 @dataclass(frozen=True)
 class PlannerResult:
+    """What one Fast Downward run gave: its best plan (or none), exit code, time and log."""
+
     plan: list[str] | None  # ground actions '(name arg ...)', or None when no plan was found
     exit_code: int  # the driver's own exit code (-15 or -9 when the wall-clock limit stopped it)
     seconds: float

@@ -117,6 +117,8 @@ class Scheduled:
 
 @dataclass(frozen=True)
 class Timeline:
+    """One robot's steps in time order, with the time steps it is busy."""
+
     robot: str
     entries: tuple[Scheduled, ...]
 
@@ -371,6 +373,8 @@ def is_schedule_file(path: Path | str) -> bool:
 
 
 class StepReader(Protocol):
+    """Anything that reads one ground action of a plan into a simulator step (``PlanReader``)."""
+
     def step(self, line: str, where: Position) -> Step: ...
 
 

@@ -20,6 +20,8 @@ RAIL = frozenset((x, 0, 0) for x in range(ROBOT_LENGTH))
 
 @dataclass(frozen=True)
 class Instance:
+    """One seeded problem of a sweep: its grid size, robots, goal generator and file text."""
+
     name: str  # also the file's stem in DIR/instances/
     gs: int
     robots: int

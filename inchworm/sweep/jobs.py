@@ -11,6 +11,8 @@ from inchworm.sweep.spec import Sweep
 
 @dataclass(frozen=True)
 class Job:
+    """One planner run of a sweep: an instance with a variant, planner, search and packs."""
+
     id: str
     instance: str
     gs: int

@@ -27,6 +27,8 @@ CONNECT_TIMEOUT = "20s"
 
 @dataclass(frozen=True)
 class SweepReport:
+    """What a sweep run did: jobs in all, skipped as done, run now, and the files written."""
+
     sweep: Sweep
     total: int  # jobs in the sweep
     skipped: int  # already in results.csv

@@ -34,13 +34,17 @@ class GoalGenerator:
 
 
 @dataclass(frozen=True)
-class Limits:
+class JobLimits:
+    """The wall-clock seconds and memory (MB) each job of a sweep may use."""
+
     time: float  # wall-clock seconds per task, everything included
     memory: int  # MB per process (address space), as the paper's 12 GB per process
 
 
 @dataclass(frozen=True)
 class Sweep:
+    """A sweep file read and checked: the grid of instances and the planner configurations to run on each."""
+
     name: str
     source: Path
     seed: int
@@ -52,7 +56,7 @@ class Sweep:
     packs: tuple[tuple[str, ...], ...]
     goals: tuple[GoalGenerator, ...]
     instances: int
-    limits: Limits
+    limits: JobLimits
 
 
 FIELDS_REQUIRED = ("instances", "limits")
@@ -187,12 +191,12 @@ def _goals(node: Node | None) -> tuple[GoalGenerator, ...]:
     return tuple(goals)
 
 
-def _limits(node: Node) -> Limits:
+def _limits(node: Node) -> JobLimits:
     items = mapping(node, required=("time", "memory"), what="limits")
     seconds = items["time"].value
     if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or seconds <= 0:
         raise items["time"].fail(f"the time limit must be a positive number of seconds, not {seconds!r}")
-    return Limits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=MIN_MEMORY_MB))
+    return JobLimits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=MIN_MEMORY_MB))
 
 
 def parse_sweep(root: Node, source: Path) -> Sweep:

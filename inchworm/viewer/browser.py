@@ -30,7 +30,7 @@ TIMEOUT = 60.0
 
 
 class BrowserError(InchwormError):
-    pass
+    """Headless Chromium could not be found, started or driven."""
 
 
 def chromium() -> str:

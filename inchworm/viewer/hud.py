@@ -24,6 +24,8 @@ ROW_GAP = 6
 
 @dataclass(frozen=True)
 class Panel:
+    """A text panel rendered to PNG, with its size in pixels."""
+
     png: bytes
     width: int  # pixels
     height: int

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Style:
+    """How one kind of part is drawn: its legend label, colour, opacity, and surfaces or lines."""
+
     label: str
     rgb: tuple[float, float, float]
     opacity: float = 1.0

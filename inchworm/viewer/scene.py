@@ -66,6 +66,8 @@ class HudPart:
 
 @dataclass(frozen=True)
 class Scene:
+    """Everything the viewer draws: the parts, one title per state, the heads-up panels and the camera."""
+
     name: str
     steps: int
     parts: tuple[Part, ...]
