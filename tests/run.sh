@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command: installs what the tests need (Debian's chromium, the package with its
 # test extras in a virtual environment) and runs the whole suite. Used by .ci/run.
+# Extra arguments go to pytest: `bash tests/run.sh -m "not slow"` is the quick tier.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,6 +14,13 @@ fi
 
 VENV="${INCHWORM_TEST_VENV:-.venv-test}"
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
-"$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
-"$VENV/bin/python" -m pip install -q -e ".[test]"
+# The install is editable, so only a change of the dependencies (pyproject.toml) or of the
+# interpreter calls for a new one; the stamp records what the last install was made from.
+STAMP="$VENV/.inchworm-installed"
+WANTED="$(cat pyproject.toml tests/plugin_pack/pyproject.toml | sha256sum | cut -d' ' -f1) $("$VENV/bin/python" -VV | tr -d '\n') $(pwd)"
+if [ "$(cat "$STAMP" 2>/dev/null)" != "$WANTED" ]; then
+  "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
+  "$VENV/bin/python" -m pip install -q -e ".[test]"
+  echo "$WANTED" > "$STAMP"
+fi
 exec "$VENV/bin/python" -m pytest -q "$@"

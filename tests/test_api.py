@@ -53,6 +53,7 @@ def test_errors_carry_the_cli_line_and_exit_code(write_file, cli):
     assert result.returncode == raised.value.exit_code == ExitCode.BAD_INPUT
 
 
+@pytest.mark.fd
 def test_no_plan_is_a_typed_error(write_file):
     task = inchworm.load(write_file("lonely.yaml", UNSOLVABLE))
     with pytest.raises(inchworm.NoPlanError) as raised:

@@ -140,6 +140,7 @@ def _tiny(rng: random.Random) -> dict:
     return problem
 
 
+@pytest.mark.fd
 def test_as_complete_as_breadth_first_search_on_small_tasks(tmp_path):
     """Blind A* over the full task (breadth-first search in unit costs) against the assembly planner."""
     rng = random.Random(20261213)

@@ -65,12 +65,14 @@ def component(cells: set[Cell], start: Cell) -> set[Cell]:
     return seen
 
 
+@pytest.mark.fd
 def test_bridge_plan_is_found_and_accepted(bridge):
     problem, state, stdout = bridge
     assert stdout.startswith("plan: ") and "found by lama via pddl" in stdout
     assert any(c in state.occupancy() for c in problem.reach_cells())
 
 
+@pytest.mark.fd
 def test_bridge_passes_over_the_wall(bridge):
     problem, state, _ = bridge
     wall = problem.obstacles
@@ -88,6 +90,7 @@ def test_bridge_passes_over_the_wall(bridge):
     assert all(c in connected for c in state.occupancy() if c[0] > high)
 
 
+@pytest.mark.fd
 def test_bridge_has_the_standalone_extension(bridge):
     """Robots are four long, so no span along x from a post before the wall ends at the
     target's column (docs/authoring.md); the only way to put a connector there at beam
@@ -114,12 +117,14 @@ def frame_cells(low: Cell, high: Cell) -> set[Cell]:
     return cells
 
 
+@pytest.mark.fd
 def test_cube_plan_is_found_and_accepted(cube):
     problem, state, stdout = cube
     assert "found by lama via pddl" in stdout
     assert {r.pose for r in state.robots} >= set(problem.goal.poses)
 
 
+@pytest.mark.fd
 def test_cube_forms_the_frame(cube):
     problem, state, _ = cube
     frame = frame_cells((4, 0, 0), (8, 4, 5))
@@ -130,6 +135,7 @@ def test_cube_forms_the_frame(cube):
     assert axes == [0] * 4 + [1] * 4 + [2] * 4, "four robots along each axis, one per edge"
 
 
+@pytest.mark.fd
 def test_the_paper_pack_alone_cannot_build_a_post(tmp_path, write_file, cli):
     """Why the bridge pack exists: nothing in ``paper`` turns a rider into a vertical robot."""
     problem = write_file("post.yaml", """
@@ -176,6 +182,7 @@ def bridge_states(problem: Problem) -> list[State]:
     return states
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco"])
 def test_bridge_actions_agree_with_the_translator(variant_name, make_problem, tmp_path):
     """What the simulator lets apply is what Fast Downward grounds, with the same successors."""

@@ -15,7 +15,10 @@ import inchworm
 from conftest import EXAMPLES, ROOT, assert_refused, child_processes
 from inchworm.errors import ExitCode, InputError, LimitError
 from inchworm.planner import fast_downward
-from inchworm.planner.fast_downward import SEARCHES, SearchStatus, group_running, read_status, run_planner
+from inchworm.planner.fast_downward import SEARCHES, SearchStatus, read_status, run_planner
+from inchworm.processes import group_running
+
+pytestmark = pytest.mark.fd  # every test here runs Fast Downward
 
 REACH6 = EXAMPLES / "reach6.yaml"
 BRIDGE = (EXAMPLES / "bridge.yaml", ("paper", "bridge"))  # blind A* needs over 40 s: every limit strikes

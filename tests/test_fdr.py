@@ -288,11 +288,13 @@ def _small(name: str, robots: int | None = None) -> str:
         f"        robots: {robots}" if line.startswith("        robots:") else line for line in text.split("\n"))
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("name,robots,variant,solvable", CASES)
 def test_same_state_space_as_translator(name, robots, variant, solvable, make_problem, packs, tmp_path):
     _compare(make_problem(_small(name, robots)), packs["paper"], variant, tmp_path, solvable)
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("variant,robots", CLIMBS)
 def test_climbing_structure_same_state_space(variant, robots, make_problem, packs, tmp_path):
     """With the bridge pack structure rises, so cells may hold either kind of connector."""
@@ -302,6 +304,7 @@ def test_climbing_structure_same_state_space(variant, robots, make_problem, pack
     _compare(problem, packs["bridge"], variant, tmp_path)
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("variant", ["caco", "canco"])
 def test_occupied_grips_same_state_space(variant, make_problem, packs, tmp_path):
     problem = make_problem(SMALL["two_levels6"])
@@ -327,6 +330,7 @@ def _plan_and_check(problem, specs, variant_name: str, search: str, workdir: Pat
     return result.plan
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 @pytest.mark.parametrize("search", ["lama", "astar-hmax"])
 def test_search_accepts_and_plans_validate(variant, search, make_problem, packs, tmp_path):
@@ -351,6 +355,7 @@ def _random_problem(rng: random.Random) -> str:
     """
 
 
+@pytest.mark.fd
 def test_random_problems_validate_in_simulator_and_unified_planning(make_problem, packs, tmp_path):
     from unified_planning.engines.plan_validator import SequentialPlanValidator
     from unified_planning.io import PDDLReader
@@ -384,6 +389,7 @@ def test_random_problems_validate_in_simulator_and_unified_planning(make_problem
     assert checked >= 1
 
 
+@pytest.mark.fd
 def test_goal_out_of_relaxed_reach_is_unreachable_for_the_translator_too(make_problem, packs, tmp_path):
     problem = make_problem(SMALL["reach6"].replace("[1, 4, 0]", "[4, 4, 0]"))
     actions = lifted_actions(packs["paper"], VARIANTS["caco"])
@@ -393,6 +399,7 @@ def test_goal_out_of_relaxed_reach_is_unreachable_for_the_translator_too(make_pr
     assert theirs.operators and not explore(theirs, set())[1]
 
 
+@pytest.mark.fd
 def test_goals_that_always_or_never_hold(make_problem, packs, tmp_path):
     actions = lifted_actions(packs["paper"], VARIANTS["caco"])
     never = make_problem(SMALL["reach5"].replace("reach: [4, 4, 0]", "reach: [2, 2, 4]"), "never.yaml")
@@ -430,6 +437,7 @@ def test_fit_mask_is_ground_origins(make_problem, packs):
             assert np.array_equal(np.flatnonzero(fit_mask(problem, layout, space, masks)), expected)
 
 
+@pytest.mark.fd
 def test_cli_plan_via_fdr_end_to_end(tmp_path):
     out = tmp_path / "out"
     planned = run_cli("plan", EXAMPLES / "reach8.yaml", "--planner", "fd", "--via", "fdr", "-o", out, timeout=120)

@@ -48,6 +48,7 @@ def written(tmp_path_factory):
     return result
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_fast_downward_translates_it(variant, written):
     task, domain, problem, _ = written[variant]

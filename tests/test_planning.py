@@ -24,6 +24,7 @@ def up_validate(outdir: Path, plan: Path | None = None) -> ValidationResultStatu
     return SequentialPlanValidator().validate(problem, parsed).status
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("example", ["reach6", "reach8", "reach10"])
 @pytest.mark.parametrize("search", ["lama", "astar-hmax"])
 def test_plan_examples(example, search, cli, tmp_path):
@@ -39,6 +40,7 @@ def test_plan_examples(example, search, cli, tmp_path):
     assert validated.returncode == ExitCode.OK, validated.stderr
 
 
+@pytest.mark.fd
 def test_optimal_plan_is_no_longer_than_lama(cli, tmp_path):
     lengths = {}
     for search in ("lama", "astar-hmax"):
@@ -77,6 +79,7 @@ def test_unsolvable_problem_exits_no_plan(cli, write_file, tmp_path):
     assert not (tmp_path / "out" / "plan.txt").exists()
 
 
+@pytest.mark.fd
 def test_time_limit_exits_limit(cli, write_file, tmp_path):
     problem = write_file("big.yaml", """
         grid: 14

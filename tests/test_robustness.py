@@ -305,6 +305,7 @@ HARD = ("grid: 9\nrobots: 9\napertures: [{at: [0, 0, 1], axis: x}]\nobstacles: [
         "goal: {reach: [8, 8, 0]}\n")
 
 
+@pytest.mark.fd
 @pytest.mark.parametrize("number, code", [(signal.SIGTERM, ExitCode.TERMINATED), (signal.SIGINT, ExitCode.INTERRUPTED)])
 def test_a_signal_stops_fast_downward_and_removes_temporaries(number, code, tmp_path):
     problem = tmp_path / "hard.yaml"

@@ -234,6 +234,7 @@ def test_plan_writes_the_schedule_after_the_simulator_accepts_the_plan(tmp_path)
         list(enumerate(plan, 1))
 
 
+@pytest.mark.browser
 def test_viewer_animates_by_time_step_with_the_makespan_in_the_label(reach10_schedule, page10, tmp_path):
     """The page of a schedule has one frame per time step; each shows the plan's state after that time step."""
     out, _ = reach10_schedule

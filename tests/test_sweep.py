@@ -81,6 +81,7 @@ def dask_cluster(tmp_path_factory):
                 process.wait()
 
 
+@pytest.mark.dask
 def test_sweep_on_a_dask_scheduler_and_worker(tmp_path, capsys, dask_cluster):
     sweep = write(tmp_path / "tiny.yaml", SWEEP)
     out = tmp_path / "out"
@@ -130,6 +131,7 @@ def _marked(marker: str) -> list[int]:
     return found
 
 
+@pytest.mark.dask
 def test_ctrl_c_leaves_whole_rows_and_a_rerun_resumes(tmp_path, dask_cluster):
     sweep = write(tmp_path / "resume.yaml", SWEEP.replace("[6, 300]", "[grid]")
                   .replace("[caco, ncanco]", "[caco, ncaco]").replace("time: 15", "time: 60"))
@@ -183,6 +185,7 @@ def test_the_wall_limit_kills_the_job_process_group(tmp_path):
     assert "wall-clock limit of 1 s reached" in row["reason"] and "killed" in row["reason"]
 
 
+@pytest.mark.fd
 def test_a_planner_other_than_fd_runs_through_task_plan(tmp_path):
     sweep = write(tmp_path / "other.yaml", f"""\
         grid: [6]

@@ -123,6 +123,7 @@ def test_paper_figures_at_gs10():
     assert paper_state_bits(VARIANTS["ncanco"], 10) == 44011
 
 
+@pytest.mark.fd
 def test_stats_json_reports_both_groundings(cli):
     import json
 

@@ -166,6 +166,7 @@ def _spans_state(node: str, state: int) -> bool:
     return low <= state <= high
 
 
+@pytest.mark.browser
 def test_page_draws_robots_animates_and_stays_offline(page10):
     with Browser(*SIZE) as browser:
         browser.open(page10.as_uri())
@@ -194,6 +195,7 @@ def test_page_draws_robots_animates_and_stays_offline(page10):
     assert REACH10_LABELS[0] in titles[1] and REACH10_LABELS[-1] in titles[12]
 
 
+@pytest.mark.browser
 def test_png_command_shows_the_final_structure(plan10, tmp_path):
     png = tmp_path / "reach10.png"
     done = run_cli("view", REACH10, "--plan", plan10, "--png", png, "--no-serve", timeout=120)
@@ -247,6 +249,7 @@ def _first_line(process: subprocess.Popen, timeout: float) -> str:
     return lines[0]
 
 
+@pytest.mark.browser
 def test_live_server_serves_the_scene_on_loopback_then_stops(plan10):
     command = [sys.executable, "-m", "inchworm.cli.main", "view", str(REACH10), "--plan", str(plan10)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
