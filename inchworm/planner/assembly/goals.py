@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of, sub
-from inchworm.model.grounding import GroundAction
+from inchworm.model.grounding import GroundAction, WorldMasks, window
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves
 
@@ -63,30 +63,25 @@ def _sources(problem: Problem, moves: Moves, part: Part) -> frozenset[Cell]:
     return achiever_cells(problem, moves, part.pose) or part.cells
 
 
-def distance_field(problem: Problem, sources: frozenset[Cell]) -> np.ndarray:
-    """Face steps from every lattice point to the nearest source, through points that are not obstacles."""
-    X, Y, Z = problem.size
-    shape = (X + 2, Y + 2, Z + 2)
-    open_ = np.zeros(shape, dtype=bool)
-    open_[1:-1, 1:-1, 1:-1] = True
-    if problem.obstacles:
-        blocked = np.array(sorted(problem.obstacles), dtype=np.int64) + 1
-        open_[blocked[:, 0], blocked[:, 1], blocked[:, 2]] = False
-    flat_open = open_.ravel()
+def distance_field(problem: Problem, sources: frozenset[Cell], masks: WorldMasks | None = None) -> np.ndarray:
+    """Face steps from every lattice point to the nearest source, through points that may hold a connector
+    (in the grid, no obstacle). ``masks``: ``WorldMasks.of(problem, pad)`` for any pad of at least 1."""
+    masks = WorldMasks.of(problem, 1) if masks is None else masks
+    pad, shape = masks.pad, masks.grip_ok.shape
+    flat_open = masks.grip_ok.ravel()  # the rails lie in the grid, so the padding is closed
     dist = np.full(flat_open.size, FAR, dtype=np.int32)
     strides = np.array([1, -1, shape[2], -shape[2], shape[1] * shape[2], -shape[1] * shape[2]], dtype=np.int64)
     inside = [c for c in sources if problem.inside(c)]
-    if not inside:
-        return dist.reshape(shape)[1:-1, 1:-1, 1:-1].copy()
-    frontier = np.ravel_multi_index(tuple((np.array(inside, dtype=np.int64) + 1).T), shape)
-    level = 0
-    while frontier.size:
-        dist[frontier] = level
-        neighbours = (frontier[:, None] + strides[None, :]).ravel()
-        neighbours = neighbours[flat_open[neighbours]]
-        frontier = np.unique(neighbours[dist[neighbours] == FAR])
-        level += 1
-    return dist.reshape(shape)[1:-1, 1:-1, 1:-1].copy()
+    if inside:
+        frontier = np.ravel_multi_index(tuple((np.array(inside, dtype=np.int64) + pad).T), shape)
+        level = 0
+        while frontier.size:
+            dist[frontier] = level
+            neighbours = (frontier[:, None] + strides[None, :]).ravel()
+            neighbours = neighbours[flat_open[neighbours]]
+            frontier = np.unique(neighbours[dist[neighbours] == FAR])
+            level += 1
+    return window(dist.reshape(shape), pad, problem.size, (0, 0, 0)).copy()
 
 
 def makers(moves: Moves, pose: Pose) -> list[GroundAction]:
@@ -136,12 +131,13 @@ def goals_of(problem: Problem, moves: Moves) -> Goals:
         keys.setdefault(key, []).append(index)
     groups: list[Group] = []
     group_of = [0] * len(parts)
+    masks = WorldMasks.of(problem, 1)
     for members in keys.values():
         cells = frozenset().union(*(_sources(problem, moves, parts[i]) for i in members))
         for i in members:
             group_of[i] = len(groups)
         floor = min(c[2] for i in members for c in parts[i].cells) if cells else 0
-        groups.append(Group(tuple(members), distance_field(problem, cells), floor))
+        groups.append(Group(tuple(members), distance_field(problem, cells, masks), floor))
     return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, parts) if parts else None)
 
 
@@ -197,6 +193,22 @@ def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: i
     of obstacles and rails: a relaxation (supports may span two robots, and robots may
     overlap along the chain) that only guides the search. Vectorised over each layer.
     """
+    templates = tuple(_carrying(moves, axis) for axis in range(3))
+    reach = max([int(np.abs(np.concatenate([t.body, t.gripped])).max(initial=0)) for ts in templates for t in ts]
+                + [0]) + 2 * ROBOT_LENGTH
+    search = _ChainSearch(_Padded.of(problem, reach), templates, np.full((3,) + problem.size, -1, dtype=np.int32))
+    layer = np.array([list(p.origin) + [p.axis] for p in _target_poses(parts) if problem.inside(p.origin)],
+                     dtype=np.int64).reshape(-1, 4)
+    depth, labelled = 0, 0
+    while len(layer) and labelled < budget:
+        layer = np.concatenate([search.carriers_of(layer[layer[:, 3] == a, :3], a, depth) for a in range(3)])
+        labelled += len(layer)
+        depth += 1
+    return search.chains(depth if len(layer) else FAR)
+
+
+def _target_poses(parts: tuple[Part, ...]) -> dict[Pose, None]:
+    """The poses whose robot satisfies a part: its own pose, or any pose over one of its cells."""
     targets: dict[Pose, None] = {}
     for part in parts:
         if part.pose is not None:
@@ -204,60 +216,85 @@ def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: i
         else:
             for cell in part.cells:
                 targets.update(dict.fromkeys(_covering((cell,))))
-    templates = [_carrying(moves, axis) for axis in range(3)]
-    reach = max([int(np.abs(np.concatenate([t.body, t.gripped])).max(initial=0)) for ts in templates for t in ts]
-                + [0]) + 2 * ROBOT_LENGTH
-    size = np.array(problem.size)
-    shape = tuple(int(v) for v in size + 2 * reach)
-    open_ = np.zeros(shape, dtype=bool)
-    open_[tuple(slice(reach, reach + n) for n in problem.size)] = True
-    rails = np.zeros(shape, dtype=bool)
-    for cells, mask in ((problem.obstacles, open_), (problem.anchors, rails)):
-        if cells:
-            index = np.array(sorted(cells), dtype=np.int64) + reach
-            mask[index[:, 0], index[:, 1], index[:, 2]] = mask is rails
-    body_ok = open_ & ~rails
-    grip_ok = open_ | rails
-    seen = np.zeros((3,) + tuple(problem.size), dtype=np.int32) - 1
-    length: dict[Pose | None, int] = {}
-    fit = lambda mask, cells: mask[cells[..., 0], cells[..., 1], cells[..., 2]]  # noqa: E731
+    return targets
 
-    def carriers_of(origins: np.ndarray, axis: int, depth: int) -> np.ndarray:
+
+def _at(mask: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """``mask`` at each of ``cells`` (any shape ending in 3, padded coordinates)."""
+    return mask[cells[..., 0], cells[..., 1], cells[..., 2]]
+
+
+@dataclass(frozen=True)
+class _Padded:
+    """The world masks of the scaffold search, padded by ``masks.pad``, and where the rails are."""
+
+    masks: WorldMasks
+    rails: np.ndarray
+
+    @staticmethod
+    def of(problem: Problem, pad: int) -> _Padded:
+        masks = WorldMasks.of(problem, pad)
+        return _Padded(masks, masks.grip_ok & ~masks.free_ok)
+
+    def fits(self, padded: np.ndarray, template: _Carrying) -> np.ndarray:
+        """Which of the robots at ``padded`` origins ``template`` may place: body clear, grips possible."""
+        ok = _at(self.masks.free_ok, padded[:, None, :] + template.body[None]).all(axis=1)
+        ok &= _at(self.masks.grip_ok, padded[:, None, :] + template.gripped[None]).all(axis=1)
+        return ok
+
+    def rail_bits(self, padded: np.ndarray, template: _Carrying) -> np.ndarray:
+        """Per robot at ``padded``: bit k set when ``template``'s gripped cell k is a rail."""
+        on_rail = _at(self.rails, padded[:, None, :] + template.gripped[None])
+        return (on_rail * (1 << np.arange(len(template.gripped)))).sum(axis=1)
+
+    def carriers(self, base: np.ndarray, template: _Carrying, rail_bits: int) -> list[np.ndarray]:
+        """(origin, axis) rows of the robots that hold ``template``'s other grips for the robots at ``base``."""
+        found = []
+        for carrier in template.carriers(rail_bits):
+            cells = base[:, None, :] + np.array(carrier.cells(), dtype=np.int64)[None]
+            good = _at(self.masks.free_ok, cells).all(axis=1)
+            if good.any():
+                found.append(np.column_stack([base[good] + np.array(carrier.origin) - self.masks.pad,
+                                              np.full(int(good.sum()), carrier.axis)]))
+        return found
+
+
+@dataclass
+class _ChainSearch:
+    """The backward search's labels: the depth of every carrier pose found (-1: none yet), and of the rails."""
+
+    grid: _Padded
+    templates: tuple[list[_Carrying], ...]  # per axis of the placed robot
+    seen: np.ndarray  # (3, X, Y, Z) int32
+    rails: int | None = None  # the first depth at which the rails alone carried a placement
+
+    def carriers_of(self, origins: np.ndarray, axis: int, depth: int) -> np.ndarray:
         """The new carriers (origin, axis) of the poses at ``origins`` along ``axis``, labelled ``depth``."""
         new = []
-        padded = origins + reach
-        for t in templates[axis]:
-            ok = fit(body_ok, padded[:, None, :] + t.body[None]).all(axis=1)
-            ok &= fit(grip_ok, padded[:, None, :] + t.gripped[None]).all(axis=1)
+        padded = origins + self.grid.masks.pad
+        for t in self.templates[axis]:
+            ok = self.grid.fits(padded, t)
             if not ok.any():
                 continue
-            bits = (fit(rails, padded[ok][:, None, :] + t.gripped[None]) * (1 << np.arange(len(t.gripped)))).sum(axis=1)
+            held = padded[ok]
+            bits = self.grid.rail_bits(held, t)
             for rail_bits in np.unique(bits):
-                base = padded[ok][bits == rail_bits]
-                if rail_bits == (1 << len(t.gripped)) - 1 and None not in length:
-                    length[None] = depth
-                for carrier in t.carriers(int(rail_bits)):
-                    cells = base[:, None, :] + np.array(carrier.cells(), dtype=np.int64)[None]
-                    good = fit(body_ok, cells).all(axis=1)
-                    if good.any():
-                        new.append(np.column_stack([base[good] + np.array(carrier.origin) - reach,
-                                                    np.full(int(good.sum()), carrier.axis)]))
+                if rail_bits == (1 << len(t.gripped)) - 1 and self.rails is None:
+                    self.rails = depth
+                new += self.grid.carriers(held[bits == rail_bits], t, int(rail_bits))
+        return self.label(new, depth)
+
+    def label(self, new: list[np.ndarray], depth: int) -> np.ndarray:
+        """The rows of ``new`` not labelled before, now labelled ``depth``."""
         if not new:
             return np.zeros((0, 4), dtype=np.int64)
         found = np.unique(np.concatenate(new), axis=0)
-        fresh = seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] < 0
-        found = found[fresh]
-        seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] = depth
+        found = found[self.seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] < 0]
+        self.seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] = depth
         return found
 
-    layer = np.array([list(p.origin) + [p.axis] for p in targets if problem.inside(p.origin)],
-                     dtype=np.int64).reshape(-1, 4)
-    depth, labelled = 0, 0
-    while len(layer) and labelled < budget:
-        found = [carriers_of(layer[layer[:, 3] == a, :3], a, depth) for a in range(3)]
-        layer = np.concatenate(found)
-        labelled += len(layer)
-        depth += 1
-    for a, x, y, z in np.argwhere(seen >= 0):
-        length[Pose((int(x), int(y), int(z)), int(a))] = int(seen[a, x, y, z])
-    return Chains(length, depth if len(layer) else FAR)
+    def chains(self, horizon: int) -> Chains:
+        length: dict[Pose | None, int] = {} if self.rails is None else {None: self.rails}
+        for a, x, y, z in np.argwhere(self.seen >= 0):
+            length[Pose((int(x), int(y), int(z)), int(a))] = int(self.seen[a, x, y, z])
+        return Chains(length, horizon)
