@@ -1,13 +1,11 @@
 """The build order: a greedy best-first search over structures, one delivery per edge.
 
-A node is the set of robots that stand still (structure, and transit robots parked on a
-goal). Its successors deliver one more robot: inserted at an aperture, carried along a
-shortest transit path, then placed as structure or parked where the goal wants it. The
-heuristic counts the goal parts still missing and the scaffold still needed to the nearest
-of them: the larger of the gap from what transit robots reach (distance fields around
-obstacles) and the scaffold chain behind the goal. Goal groups are placed one at a time
-first (``serialized``); the whole-goal search follows when that fails, and a second search
-that counts steps then looks for a shorter plan. See docs/assembly.md.
+The nodes and their successors are ``builds``. The heuristic counts the goal parts still
+missing and the scaffold still needed to the nearest of them: the larger of the gap from
+what transit robots reach (distance fields around obstacles) and the scaffold chain behind
+the goal. Goal groups are placed one at a time first (``serialized``); the whole-goal search
+follows when that fails, and a second search that counts steps then looks for a shorter
+plan. See docs/assembly.md.
 """
 
 from __future__ import annotations
@@ -16,19 +14,17 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field, replace
-from functools import cached_property
-
-import numpy as np
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from inchworm.errors import LimitError, NoPlanError
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of
+from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
-from inchworm.planner.assembly.goals import FAR, Goals
-from inchworm.planner.assembly.transit import Moves, Paths, placements, shortest_paths
-from inchworm.simulator import Robot, State, goal_reached, initial_state
+from inchworm.planner.assembly.builds import Build, Options, evaluated, root_build, successors
+from inchworm.planner.assembly.goals import Goals
+from inchworm.planner.assembly.transit import Moves
+from inchworm.simulator import State, goal_reached
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
@@ -38,72 +34,6 @@ STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter pl
 SHORTER_MIN_BUDGET = 100  # expansions the search for a shorter plan may always take
 SHORTER_SHARE = 4  # the search for a shorter plan takes at most 1/this of the expansions the first took
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
-
-
-@dataclass(frozen=True)
-class Delivery:
-    """One robot's trip: its transit moves (the insertion first), then ``last`` (None: it parks)."""
-
-    trip: tuple[GroundAction, ...] = ()
-    last: GroundAction | None = None
-
-    @staticmethod
-    def along(paths: Paths, pose: Pose | None, last: GroundAction | None = None) -> Delivery:
-        """The trip to ``pose`` (None: placed straight from outside); the paths themselves are not kept."""
-        return Delivery(tuple(paths.path(pose)) if pose is not None else (), last)
-
-    @property
-    def length(self) -> int:
-        return len(self.trip) + (self.last is not None)
-
-    def actions(self) -> tuple[GroundAction, ...]:
-        return self.trip + ((self.last,) if self.last is not None else ())
-
-
-@dataclass(frozen=True, eq=False)
-class Build:
-    """A structure as it stands between deliveries: a node of the build-order search."""
-
-    robots: tuple[Robot, ...]  # the initial structure, then every delivered robot in order
-    key: frozenset[tuple[Pose, bool]]
-    steps: int  # plan steps so far
-    delivered: int
-    distances: tuple[int, ...]  # per goal group: from the nearest cell a transit robot can reach
-    missing: frozenset[int]  # goal parts not yet satisfied
-    chain: int  # scaffold robots still to place before a goal part can be (goals.Chains)
-    parent: Build | None = field(default=None, repr=False)
-    delivery: Delivery = field(default=Delivery(), repr=False)
-
-    def occupancy(self) -> dict[Cell, Robot]:
-        return {cell: robot for robot in self.robots for cell in robot.cells}
-
-    def plan(self) -> list[GroundAction]:
-        deliveries: list[Delivery] = []
-        node: Build | None = self
-        while node is not None:
-            deliveries.append(node.delivery)
-            node = node.parent
-        return [action for delivery in reversed(deliveries) for action in delivery.actions()]
-
-
-@dataclass(frozen=True)
-class Options:
-    """What one more delivery can do from a build: its transit paths and every placement along them."""
-
-    problem: Problem
-    moves: Moves
-    occupancy: dict[Cell, Robot]
-    paths: Paths
-
-    @staticmethod
-    def of(problem: Problem, moves: Moves, build: Build) -> Options:
-        occupancy = build.occupancy()
-        return Options(problem, moves, occupancy, shortest_paths(problem, moves, occupancy))
-
-    @cached_property
-    def placements(self) -> tuple[tuple[Pose | None, GroundAction], ...]:
-        """(the pose it is made from, the action), computed when first asked for."""
-        return tuple(placements(self.problem, self.moves, self.paths, self.occupancy))
 
 
 @dataclass(frozen=True)
@@ -135,156 +65,39 @@ def robots_needed(goals: Goals, missing: frozenset[int]) -> int:
     return max(poses, math.ceil(cells / ROBOT_LENGTH), int(reach))
 
 
-def frontier_distances(goals: Goals, poses: Iterable[Pose], known: tuple[int, ...] | None = None) -> tuple[int, ...]:
-    """Per goal group, the distance from the nearest cell of ``poses`` (or ``known``, when nearer)."""
-    cells = np.array([c for pose in poses for c in pose.cells()], dtype=np.int64).reshape(-1, 3)
-    found = []
-    for g, group in enumerate(goals.groups):
-        d = int(group.field[cells[:, 0], cells[:, 1], cells[:, 2]].min()) if len(cells) else FAR
-        found.append(d if known is None else min(d, known[g]))
-    return tuple(found)
-
-
-def placed_chain(goals: Goals, build: Build, options: Options) -> int:
-    """The scaffold still needed, one placement looked ahead: 0 when a delivery now can satisfy a missing
-    part, else one more than the shortest chain behind a robot that a delivery now can place."""
-    if goals.chains is None:
-        return 0
-    wanted = Wanted.of(goals, build.missing)
-    best = FAR
-    for _, action in options.placements:
-        pose = pose_of(action.after)
-        if wanted.blocks(pose):
-            continue
-        if wanted.parked(pose):
-            return 0
-        best = min(best, 1 + goals.chains.gap([pose]))
-    if any(wanted.parked(pose) for pose in options.paths.poses()):
-        return 0
-    return best
-
-
-def _root(problem: Problem, goals: Goals) -> Build:
-    robots = initial_state(problem).robots
-    cells = {c for r in robots for c in r.cells} | problem.anchors
-    poses = {r.pose for r in robots}
-    missing = frozenset(i for i, p in enumerate(goals.parts) if not p.satisfied(cells, poses))
-    far = tuple(FAR for _ in goals.groups)
-    chain = goals.chains.gap([None] + [r.pose for r in robots]) if goals.chains is not None else 0
-    return Build(robots, frozenset((r.pose, True) for r in robots), 0, 0, far, missing, chain)
-
-
-@dataclass(frozen=True)
-class Wanted:
-    """A build's missing goal parts as lookups: what a robot at a pose satisfies, and what it would block."""
-
-    cells: frozenset[Cell]  # where a connector satisfies a missing cell or reach part
-    poses: frozenset[Pose]  # missing goal poses
-    covering: dict[Cell, frozenset[Pose]]  # the missing goal poses over each cell
-
-    @staticmethod
-    def of(goals: Goals, missing: frozenset[int]) -> Wanted:
-        cells: set[Cell] = set()
-        covering: dict[Cell, set[Pose]] = {}
-        for i in missing:
-            part = goals.parts[i]
-            if part.pose is None:
-                cells.update(part.cells)
-            else:
-                for cell in part.cells:
-                    covering.setdefault(cell, set()).add(part.pose)
-        return Wanted(frozenset(cells), frozenset(p for ps in covering.values() for p in ps),
-                      {c: frozenset(ps) for c, ps in covering.items()})
-
-    def parked(self, pose: Pose) -> bool:
-        """True when a robot at ``pose`` satisfies a missing part (a transit robot stays only where it does)."""
-        return pose in self.poses or any(c in self.cells for c in pose.cells())
-
-    def blocks(self, pose: Pose) -> bool:
-        """True when a robot at ``pose`` would overlap a missing goal pose it is not (structure never moves)."""
-        return any(c in self.covering and self.covering[c] != {pose} for c in pose.cells())
-
-
-def _child(goals: Goals, parent: Build, robot: Robot, delivery: Delivery,
-           distances: tuple[int, ...], chain: int) -> Build:
-    pose = robot.pose
-    cells = frozenset(robot.cells)
-    missing = frozenset(i for i in parent.missing if not goals.parts[i].satisfied(cells, frozenset((pose,))))
-    return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)}, parent.steps + delivery.length,
-                 parent.delivered + 1, distances, missing, chain, parent, delivery)
-
-
-def _estimate(moves: Moves, goals: Goals, build: Build, robot: Robot) -> tuple[tuple[int, ...], int]:
-    """The frontier distances and the scaffold once ``robot`` stands, guessed before its paths are: the
-    parent's, or one move short of the robot's own cells where that is nearer (the exact values come when
-    the build is taken from the queue).
-
-    FAR when it blocks every aperture (no robot could enter again).
-    """
-    cells = set(robot.cells)
-    if all(not cells.isdisjoint(a.after + a.free) for a in moves.insertions):
-        return tuple(FAR for _ in goals.groups), FAR
-    if not robot.structure:
-        return build.distances, build.chain
-    near = frontier_distances(goals, [robot.pose])
-    chain = build.chain if goals.chains is None else min(build.chain, goals.chains.gap([robot.pose]))
-    return tuple(min(d, max(0, n - 1)) for d, n in zip(build.distances, near)), chain
-
-
-def successors(moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
-    """Every structure one more delivery makes, the shortest delivery kept for each."""
-    name = f"d{build.delivered + 1}"
-    best: dict[tuple[Pose, bool], tuple[Robot, Pose | None, GroundAction | None, int]] = {}
-    paths = options.paths
-    wanted = Wanted.of(goals, build.missing)
-
-    def offer(robot: Robot, pose: Pose | None, last: GroundAction | None) -> None:
-        key = (robot.pose, robot.structure)
-        length = (paths.depth[pose] if pose is not None else 0) + (last is not None)
-        known = best.get(key)
-        if known is None or length < known[3]:
-            best[key] = (robot, pose, last, length)
-
-    for pose, action in options.placements:
-        if not wanted.blocks(pose_of(action.after)):
-            offer(Robot(name, action.after, True), pose, action)
-    for pose in paths.poses():
-        if wanted.parked(pose) and not wanted.blocks(pose):
-            offer(Robot(name, pose.cells(), False), pose, None)
-    return [_child(goals, build, robot, Delivery.along(paths, pose, last),
-                   *_estimate(moves, goals, build, robot))
-            for robot, pose, last, _ in best.values()]
-
-
 @dataclass
 class Clock:
-    """The search's wall-clock budget and its progress lines."""
+    """The search's wall-clock budget, its progress lines, and what the structures explored so far achieved."""
 
     deadline: float | None
     report: Callable[[str], None] | None
+    parts: int = 0  # the goal's parts
+    robots: int = 0  # the problem's robots
     start: float = field(default_factory=time.monotonic)
     explored: int = 0
-    placed: int = 0  # robots in the best structure so far
+    placed: int = 0  # robots in the largest structure so far
+    best: tuple[int, int] = (-1, 0)  # the most goal parts a structure met, and the fewest robots it took
     last_report: float = field(default_factory=time.monotonic)
 
     def tick(self, build: Build) -> None:
         self.explored += 1
+        self.placed = max(self.placed, build.delivered)
+        met = self.parts - len(build.missing)
+        if (met, -build.delivered) > (self.best[0], -self.best[1]):
+            self.best = (met, build.delivered)
         now = time.monotonic()
         if self.deadline is not None and now > self.deadline:
             raise LimitError(f"assembly: the time limit struck after {self.explored} structures explored "
-                             f"({now - self.start:.1f} s)")
+                             f"({now - self.start:.1f} s); {self.left_open()}")
         if self.report is not None and now - self.last_report >= PROGRESS_EVERY:
             self.last_report = now
-            self.report(f"{self.placed} robots placed in the best structure, {self.explored} structures explored")
+            self.report(f"{self.placed} robots placed in the largest structure, {self.explored} structures explored")
 
-
-def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build,
-              chained: bool = True) -> tuple[Build, Options]:
-    """The build with its exact frontier distances and (when ``chained``) scaffold length, and what it offers
-    the next delivery."""
-    options = Options.of(problem, moves, build)
-    chain = placed_chain(goals, build, options) if chained else build.chain
-    return replace(build, distances=frontier_distances(goals, options.paths.poses()), chain=chain), options
+    def left_open(self) -> str:
+        """What the goal still lacks in the best structure explored, and the robots it and the largest took."""
+        met, used = self.best
+        return (f"left open: {self.parts - met} of {self.parts} goal parts (the best structure met {met} "
+                f"with {used} of the {self.robots} robots; the largest used {self.placed})")
 
 
 Estimate = Callable[[Build], float]
@@ -319,7 +132,6 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
                 heapq.heappush(frontier, (value, build.steps, next(tie), build, True))
                 continue
         clock.tick(build)
-        clock.placed = max(clock.placed, build.delivered)
         expanded += 1
         if (budget is not None and expanded > budget) or build.delivered >= problem.robots:
             if budget is not None and expanded > budget:
@@ -362,52 +174,82 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
     rail to the next cube), so it is first tried, briefly, at each earlier structure from
     the latest back: where it fits, the search jumps back there and places it first.
     """
-    def options(build: Build) -> list[int]:
-        level = (lambda g: goals.groups[g].floor) if bottom_up else (lambda g: 0)
-        groups = sorted({goals.group_of[i] for i in build.missing}, key=lambda g: (level(g), build.distances[g]))
-        return groups[:SUBGOAL_CHOICES]
-
-    def place(build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
-        members = goals.groups[group].parts
-        return best_first(problem, moves, goals, build, focused(goals, group),
-                          lambda b: not any(i in b.missing for i in members), clock, budget, chained=False)
-
-    def push(level: int, group: int, found: Build) -> None:
-        del stack[level + 1:]
-        stack[level][2].add(group)
-        found, _ = evaluated(problem, moves, goals, found, False)
-        stack.append((found, options(found), set()))
-
-    root, _ = evaluated(problem, moves, goals, root, False)
-    stack: list[tuple[Build, list[int], set[int]]] = [(root, options(root), set())]  # build, to try, tried
+    serial = Serial(problem, moves, goals, clock, bottom_up)
+    stack = [serial.level(root)]
     while stack:
-        build, untried, tried = stack[-1]
-        if not build.missing:
-            return build if _done(problem, build) else None
-        if not untried:
+        top = stack[-1]
+        if not top.build.missing:
+            return top.build if _done(problem, top.build) else None
+        if not top.untried:
             stack.pop()
             continue
-        group = untried.pop(0)
-        if group in tried:
+        group = top.untried.pop(0)
+        if group in top.tried:
             continue
-        found = place(build, group)
+        found = serial.place(top.build, group)
         if found is not None:
-            push(len(stack) - 1, group, found)
-            continue
-        tried.add(group)
+            serial.push(stack, len(stack) - 1, group, found)
+        else:
+            top.tried.add(group)
+            serial.backjump(stack, group)
+    return None
+
+
+@dataclass
+class Level:
+    """A structure on the serialized search's stack: the goal groups still to try from it, and those
+    placed from it or failed there."""
+
+    build: Build
+    untried: list[int]
+    tried: set[int] = field(default_factory=set)
+
+
+@dataclass(frozen=True)
+class Serial:
+    """The steps of the serialized search, over its fixed inputs."""
+
+    problem: Problem
+    moves: Moves
+    goals: Goals
+    clock: Clock
+    bottom_up: bool
+
+    def level(self, build: Build) -> Level:
+        """``build`` with its exact distances, and the groups to try from it: the lowest first (when
+        ``bottom_up``), then the nearest, at most ``SUBGOAL_CHOICES``."""
+        build, _ = evaluated(self.problem, self.moves, self.goals, build, False)
+        groups = sorted({self.goals.group_of[i] for i in build.missing},
+                        key=lambda g: (self.goals.groups[g].floor if self.bottom_up else 0, build.distances[g]))
+        return Level(build, groups[:SUBGOAL_CHOICES])
+
+    def place(self, build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
+        """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``."""
+        members = self.goals.groups[group].parts
+        return best_first(self.problem, self.moves, self.goals, build, focused(self.goals, group),
+                          lambda b: not any(i in b.missing for i in members), self.clock, budget, chained=False)
+
+    def push(self, stack: list[Level], at: int, group: int, found: Build) -> None:
+        """``found`` (``group`` placed from ``stack[at]``) on top of ``stack[at]``, the levels above it dropped."""
+        del stack[at + 1:]
+        stack[at].tried.add(group)
+        stack.append(self.level(found))
+
+    def backjump(self, stack: list[Level], group: int) -> None:
+        """Try ``group`` briefly at each earlier level, the latest first, within ``SUBGOAL_BUDGET`` in all;
+        where it fits, push it there."""
         spent = 0
-        for level in range(len(stack) - 2, -1, -1):
+        for at in range(len(stack) - 2, -1, -1):
             if spent >= SUBGOAL_BUDGET:
                 break
-            if group in stack[level][2]:
+            if group in stack[at].tried:
                 continue
-            before = clock.explored
-            found = place(stack[level][0], group, PROBE_BUDGET)
-            spent += clock.explored - before
+            before = self.clock.explored
+            found = self.place(stack[at].build, group, PROBE_BUDGET)
+            spent += self.clock.explored - before
             if found is not None:
-                push(level, group, found)
+                self.push(stack, at, group, found)
                 break
-    return None
 
 
 def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
@@ -415,8 +257,8 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
     whole goal; then a search for a shorter plan. Raises NoPlanError when every build was tried,
     LimitError at the deadline before any plan."""
-    clock = Clock(deadline, report)
-    root = _root(problem, goals)
+    clock = Clock(deadline, report, len(goals.parts), problem.robots)
+    root = root_build(problem, goals)
     if _done(problem, root):
         return Outcome([], 0, 0)
     found = None
