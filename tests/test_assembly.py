@@ -5,8 +5,10 @@ documented class (a robot that must wait in transit), where ``auto`` hands over 
 from __future__ import annotations
 
 import random
+import re
 import subprocess
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
@@ -15,8 +17,12 @@ import yaml
 import inchworm
 from conftest import EXAMPLES, ROOT
 from inchworm.compiler.variants import VARIANTS
-from inchworm.errors import ExitCode, InputError, NoPlanError
+from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
 from inchworm.model.geometry import Pose
+from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.planner.assembly.goals import goals_of
+from inchworm.planner.assembly.order import search
+from inchworm.planner.assembly.transit import Moves
 from test_parsers import VALIDATE
 from test_planning import up_validate
 from unified_planning.engines.results import ValidationResultStatus
@@ -30,6 +36,7 @@ def val_accepts(outdir: Path) -> bool:
     return run.returncode == 0 and "Plan valid" in run.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_cube_in_every_variant(variant, cli, tmp_path):
     result = cli("plan", EXAMPLES / "cube.yaml", "--actions", *PACKS, "--planner", "assembly", "--variant", variant,
@@ -41,6 +48,7 @@ def test_cube_in_every_variant(variant, cli, tmp_path):
     assert checked.returncode == ExitCode.OK, checked.stderr
 
 
+@pytest.mark.slow
 def test_bridge_is_valid_for_unified_planning_and_val(cli, tmp_path):
     result = cli("plan", EXAMPLES / "bridge.yaml", "--actions", *PACKS, "--planner", "assembly", "-o", tmp_path)
     assert result.returncode == ExitCode.OK, result.stderr
@@ -48,6 +56,7 @@ def test_bridge_is_valid_for_unified_planning_and_val(cli, tmp_path):
     assert val_accepts(tmp_path)
 
 
+@pytest.mark.slow
 def test_far_cube_over_the_api(tmp_path):
     """A cube whose near face is six cells past the rail: the rail line does not reach it in whole robots."""
     poses = yaml.safe_load((EXAMPLES / "cube.yaml").read_text())["goal"]["robots"]
@@ -64,6 +73,7 @@ def test_far_cube_over_the_api(tmp_path):
     assert {Pose(tuple(p["at"]), "xyz".index(p["axis"])) for p in poses} <= final
 
 
+@pytest.mark.slow
 def test_a_pack_it_has_never_seen(tmp_path, cli):
     """Actions written here, with names and geometry of their own: the planner uses them unchanged."""
     pack = tmp_path / "stilts"
@@ -140,6 +150,8 @@ def _tiny(rng: random.Random) -> dict:
     return problem
 
 
+@pytest.mark.slow
+@pytest.mark.fd
 def test_as_complete_as_breadth_first_search_on_small_tasks(tmp_path):
     """Blind A* over the full task (breadth-first search in unit costs) against the assembly planner."""
     rng = random.Random(20261213)
@@ -185,6 +197,8 @@ goal:
 """
 
 
+@pytest.mark.slow
+@pytest.mark.fd
 def test_the_class_it_cannot_handle(tmp_path, cli):
     """A placement that grips a robot waiting in transit behind the rider: two robots in transit at once."""
     pack = tmp_path / "relay"
@@ -205,7 +219,15 @@ def test_the_class_it_cannot_handle(tmp_path, cli):
     assert len((tmp_path / "b" / "plan.txt").read_text().splitlines()) == 7
 
 
+LEFT_OPEN = re.compile(r"^assembly: the time limit struck after (\d+) structures explored \([\d.]+ s\); "
+                       r"left open: (\d+) of (\d+) goal parts \(the best structure met (\d+) with (\d+) of the "
+                       r"(\d+) robots; the largest used (\d+)\)$")
+
+
+@pytest.mark.slow
 def test_time_limit(tmp_path, cli):
+    """One line that says what was left open: the parts the best structure lacks, the robots it and the
+    largest structure took."""
     poses = yaml.safe_load((EXAMPLES / "cube.yaml").read_text())["goal"]["robots"]
     problem = tmp_path / "cube.yaml"
     problem.write_text(yaml.safe_dump({"grid": [40, 40, 10], "robots": 200, "apertures": [{"at": [0, 0, 1], "axis": "x"}],
@@ -213,7 +235,26 @@ def test_time_limit(tmp_path, cli):
                                                            for p in poses]}}))
     result = cli("plan", problem, "--actions", *PACKS, "--planner", "assembly", "--time-limit", "2", "-o", tmp_path / "o")
     assert result.returncode == ExitCode.LIMIT, result.stdout + result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1
+    found = LEFT_OPEN.match(lines[0])
+    assert found, lines[0]
+    explored, left, parts, met, used, robots, largest = map(int, found.groups())
+    assert explored >= 1 and parts == 12 and left + met == parts and robots == 200 and used <= largest <= robots
+
+
+def test_time_limit_counts_what_the_structure_already_holds(tmp_path):
+    """The cube's bottom square given as structure, the deadline already past: the root is the best
+    structure, with 4 of the 12 poses met and no robot delivered."""
+    cube = yaml.safe_load((EXAMPLES / "cube.yaml").read_text())
+    problem = tmp_path / "half.yaml"
+    problem.write_text(yaml.safe_dump(dict(cube, robots=8, structure=cube["goal"]["robots"][:4])))
+    task = inchworm.load(problem, PACKS)
+    moves = Moves.of(task.problem, canonical_schemas(build_schemas(task.specs)))
+    with pytest.raises(LimitError) as failure:
+        search(task.problem, moves, goals_of(task.problem, moves), time.monotonic() - 1)
+    assert str(failure.value).endswith("left open: 8 of 12 goal parts (the best structure met 4 with 0 of the "
+                                       "8 robots; the largest used 0)")
 
 
 def test_progress_on_a_terminal(tmp_path):

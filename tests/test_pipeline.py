@@ -4,18 +4,19 @@ longer, the simulator accepts it, and the makespan shrinks where the order allow
 from __future__ import annotations
 
 import random
+import sys
 import time
 
 import pytest
 from conftest import EXAMPLES
 
 import inchworm
-from inchworm.model.geometry import pose_of
+from inchworm.model.geometry import Pose, pose_of
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import (
-    Leg, Site, _sites, best_order, deliver, deliveries, earliest_trip, pipelined,
+    Leg, Site, _score, _sites, best_order, deliver, deliveries, earliest_trip, pipelined,
 )
 from inchworm.planner.assembly.transit import Moves, transit_graph
 from inchworm.simulator import Step, initial_state, replay
@@ -53,7 +54,7 @@ def makespan(actions) -> int:
 
 
 def root(problem) -> Site:
-    return Site({cell: robot for robot in initial_state(problem).robots for cell in robot.cells}, {})
+    return Site(initial_state(problem).occupancy(), {})
 
 
 def finish(latest, trip, last) -> int:
@@ -88,6 +89,7 @@ def every_shortest_trip(problem, moves, occupancy, goal):
     return best
 
 
+@pytest.mark.slow
 def test_each_trip_is_the_earliest_finishing_of_all_shortest_trips(tmp_path):
     """Over a ladder of two squares, where robots can go round either way, and with the cells made busy
     until random time steps: the trip chosen finishes as early as the best of every shortest trip."""
@@ -142,6 +144,7 @@ def test_a_delivery_put_late_is_moved_back_and_the_makespan_shrinks(cube):
     assert replay(task.problem, [Step(a) for a in better]).ok
 
 
+@pytest.mark.slow
 def test_branch_and_bound_finds_the_best_of_every_delivery_order(cube):
     task, moves, actions = cube
     legs = [Leg.of(d) for d in deliveries(actions)]
@@ -185,3 +188,82 @@ def test_pipeline_false_returns_the_search_plan_as_found(cube):
     task, _, actions = cube
     plain = task.plan(planner="assembly", time_limit=120, pipeline=False)
     assert [s.action for s in plain.simulator_steps] == list(actions)
+
+
+def recursive_best_order(problem, moves, legs, start, best, longest, deadline):
+    """``best_order`` as it was written before it walked the orders without recursion: the reference."""
+    found, order = best, list(legs)
+
+    def worse(site):
+        return len(site.plan) > longest or _score(site) >= _score(found)
+
+    def extend(site, taken):
+        nonlocal found, order
+        if len(taken) == len(legs):
+            found, order = site, [legs[k] for k in taken]
+            return True
+        for k in range(len(legs)):
+            if k in taken:
+                continue
+            if time.monotonic() > deadline:
+                return False
+            following = site.copy()
+            if deliver(problem, moves, following, legs[k], len(taken) + 1) and not worse(following):
+                if not extend(following, (*taken, k)):
+                    return False
+        return True
+
+    finished = extend(start, ())
+    return order, found, finished
+
+
+def test_the_search_over_orders_gives_what_the_recursion_gave(cube):
+    """On the cube's first deliveries, in the planner's order and from a worse one: the same order, site
+    (schedule, plan, occupancy in its order) and verdict as the recursive search."""
+    task, moves, actions = cube
+    legs = [Leg.of(d) for d in deliveries(actions)][:8]
+    for order in (legs, legs[1:5] + legs[:1] + legs[5:]):
+        first = _sites(task.problem, moves, order, root(task.problem))
+        best = first[-1] if first else Site({}, {}, 10**6)
+        got = best_order(task.problem, moves, order, root(task.problem), best, 10**6, time.monotonic() + 60)
+        want = recursive_best_order(task.problem, moves, order, root(task.problem), best, 10**6,
+                                    time.monotonic() + 60)
+        assert got[0] == want[0] and got[2] and want[2]
+        assert (got[1].makespan, got[1].plan, got[1].latest) == (want[1].makespan, want[1].plan, want[1].latest)
+        assert list(got[1].occupancy.items()) == list(want[1].occupancy.items())
+
+
+CUBE_TALL = (EXAMPLES / "cube.yaml").read_text().replace("grid: [9, 5, 7]", "grid: [9, 5, 520]")
+
+
+def test_an_order_of_thousands_of_deliveries(cube, tmp_path):
+    """More deliveries than Python's recursion limit: 2,025 robots that stand where they park (no steps),
+    far above the cube, then the cube's 12 deliveries, against a worse order of the cube. The search
+    reaches the end of the first order and keeps it: a permutation of every delivery, no longer in
+    schedule or steps than the cube's own, and the simulator accepts its plan."""
+    task, moves, actions = cube
+    path = tmp_path / "tall.yaml"
+    path.write_text(CUBE_TALL)
+    tall = inchworm.load(path, PACKS)
+    tall_moves = Moves.of(tall.problem, canonical_schemas(build_schemas(tall.specs)))
+    cube_legs = [Leg.of(d) for d in deliveries(actions)]
+    planned = _sites(tall.problem, tall_moves, cube_legs, root(tall.problem))[-1]
+    worse = None
+    for j, i in ((j, i) for j in range(len(cube_legs)) for i in range(j + 1, len(cube_legs))):
+        order = cube_legs[:]
+        order.insert(i, order.pop(j))
+        sites = _sites(tall.problem, tall_moves, order, root(tall.problem))
+        if sites is not None and _score(sites[-1]) > _score(planned):
+            worse = sites[-1]
+            break
+    assert worse is not None
+    standing = [Leg(None, None, (Pose((x, y, z), 2).cells(), False))
+                for z in range(12, 512, 4) for x in range(9) for y in range(5)][:2025]
+    legs = standing + cube_legs
+    assert len(legs) > 2000 and len(legs) > sys.getrecursionlimit()
+    order, found, _ = best_order(tall.problem, tall_moves, legs, root(tall.problem), worse, 10**6,
+                                 time.monotonic() + 2)
+    assert sorted(map(id, order)) == sorted(map(id, legs))
+    assert _score(found) <= _score(planned) < _score(worse)
+    assert len(found.occupancy) == 4 * len(legs)
+    assert replay(tall.problem, [Step(a) for a in found.plan]).ok

@@ -19,13 +19,14 @@ from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves, applies, carrying, transit_graph
 from inchworm.simulator import Robot, Step, initial_state, replay
-from inchworm.simulator.schedule import Latest, asap_times, ready, record
+from inchworm.simulator.schedule import Latest, asap_times, footprint, ready, record
 
 def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
     """A one-at-a-time plan cut into its deliveries: each starts with an insertion."""
@@ -124,18 +125,33 @@ class Site:
 
 def deliver(problem: Problem, moves: Moves, site: Site, leg: Leg, number: int) -> bool:
     """Add ``leg`` to ``site`` along its earliest trip; False (site unusable) when it cannot be made there."""
-    trip: list[GroundAction] = []
+    steps = leg_steps(problem, moves, site, leg)
+    if steps is None:
+        return False
+    add(site, leg, steps, number)
+    return True
+
+
+def leg_steps(problem: Problem, moves: Moves, site: Site, leg: Leg) -> list[GroundAction] | None:
+    """``leg``'s steps from ``site``: its earliest trip, then its placement; None when it cannot be made there."""
+    steps: list[GroundAction] = []
     if leg.goal is not None:
         found = earliest_trip(problem, moves, site.occupancy, site.latest, leg.goal, leg.last)
         if found is None:
-            return False
-        trip = found
+            return None
+        steps = found
     if leg.last is not None:
         with carrying(leg.goal, site.occupancy) if leg.goal is not None else nullcontext(site.occupancy) as view:
             if not applies(problem, leg.last, view):
-                return False
+                return None
+        steps.append(leg.last)
+    return steps
+
+
+def add(site: Site, leg: Leg, steps: Sequence[GroundAction], number: int) -> None:
+    """``steps`` (``leg``'s, from ``leg_steps``) scheduled ASAP on ``site``, and its robot standing there."""
     at = 0
-    for action in trip + ([leg.last] if leg.last is not None else []):
+    for action in steps:
         at = ready(site.latest, Step(action), at)
         record(site.latest, Step(action), at)
         site.plan.append(action)
@@ -143,7 +159,34 @@ def deliver(problem: Problem, moves: Moves, site: Site, leg: Leg, number: int) -
     robot = Robot(f"p{number}", *leg.robot)
     for cell in robot.cells:
         site.occupancy[cell] = robot
-    return True
+
+
+@dataclass(frozen=True)
+class Change:
+    """One delivery added to a site by the search over orders: its leg, and what it overwrote (None: absent)."""
+
+    leg: int
+    makespan: int
+    steps: int  # the plan's length before it
+    occupancy: dict[Cell, Robot | None]
+    latest: dict[Any, int | None]
+
+    @staticmethod
+    def of(site: Site, index: int, leg: Leg, steps: Sequence[GroundAction]) -> Change:
+        """What adding ``steps`` of ``leg`` (``legs[index]``) to ``site`` will overwrite."""
+        return Change(index, site.makespan, len(site.plan), {c: site.occupancy.get(c) for c in leg.robot[0]},
+                      {key: site.latest.get(key) for a in steps for key in footprint(Step(a))})
+
+    def undo(self, site: Site) -> None:
+        """``site`` as it was before the delivery (its tables in their order too)."""
+        site.makespan = self.makespan
+        del site.plan[self.steps:]
+        for table, old in ((site.occupancy, self.occupancy), (site.latest, self.latest)):
+            for key, value in old.items():
+                if value is None:
+                    del table[key]
+                else:
+                    table[key] = value
 
 
 def _sites(problem: Problem, moves: Moves, legs: Sequence[Leg], start: Site, first: int = 0,
@@ -177,7 +220,7 @@ def pipelined(problem: Problem, moves: Moves, actions: Sequence[GroundAction], d
     ``actions``, which come back unchanged when time runs out first or nothing is gained."""
     original = Pipelined(list(actions), max(asap_times([Step(a) for a in actions]), default=0), False)
     legs = [Leg.of(d) for d in deliveries(actions)]
-    root = Site({cell: robot for robot in initial_state(problem).robots for cell in robot.cells}, {})
+    root = Site(initial_state(problem).occupancy(), {})
     sites = _sites(problem, moves, legs, root, deadline=deadline)
     if not sites:
         return original
@@ -219,31 +262,46 @@ def best_order(problem: Problem, moves: Moves, legs: Sequence[Leg], root: Site, 
     ``best``), and True when every order was ruled out before the deadline.
 
     A prefix's makespan and length only grow as deliveries are added, so a prefix no better than the
-    best complete order is cut.
+    best complete order is cut. The orders are walked without recursion on one site, each delivery
+    taken back on the way up, so that thousands of deliveries need neither a deep stack nor a site each.
     """
     found, order = best, list(legs)
-
-    def worse(site: Site) -> bool:
-        return len(site.plan) > longest or _score(site) >= _score(found)
-
-    def extend(site: Site, taken: tuple[int, ...]) -> bool:
-        nonlocal found, order
-        if len(taken) == len(legs):
-            found, order = site, [legs[k] for k in taken]
-            return True
-        for k in range(len(legs)):
-            if k in taken:
+    site, path, taken = root.copy(), [], set()  # path: the deliveries on ``site``, in order
+    k = 0  # the first leg to try next after ``path``
+    while True:
+        if len(path) == len(legs):
+            found, order = site.copy(), [legs[change.leg] for change in path]
+            if not path:
+                return order, found, True
+            k = _back(site, path, taken)
+            continue
+        k = next((i for i in range(k, len(legs)) if i not in taken), -1)
+        if k < 0:
+            if not path:
+                return order, found, True
+            k = _back(site, path, taken)
+            continue
+        if time.monotonic() > deadline:
+            return order, found, False
+        steps = leg_steps(problem, moves, site, legs[k])
+        if steps is not None:
+            change = Change.of(site, k, legs[k], steps)
+            add(site, legs[k], steps, len(path) + 1)
+            if len(site.plan) <= longest and _score(site) < _score(found):
+                path.append(change)
+                taken.add(k)
+                k = 0
                 continue
-            if time.monotonic() > deadline:
-                return False
-            following = site.copy()
-            if deliver(problem, moves, following, legs[k], len(taken) + 1) and not worse(following):
-                if not extend(following, taken + (k,)):
-                    return False
-        return True
+            change.undo(site)
+        k += 1
 
-    finished = extend(root, ())
-    return order, found, finished
+
+def _back(site: Site, path: list[Change], taken: set[int]) -> int:
+    """Take the last delivery of ``path`` back from ``site``; the next leg to try in its place."""
+    change = path.pop()
+    change.undo(site)
+    taken.discard(change.leg)
+    return change.leg + 1
 
 
 def _moves(count: int) -> Iterator[tuple[int, int]]:
