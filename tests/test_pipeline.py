@@ -3,6 +3,7 @@ longer, the simulator accepts it, and the makespan shrinks where the order allow
 
 from __future__ import annotations
 
+import itertools
 import random
 import sys
 import time
@@ -208,9 +209,9 @@ def recursive_best_order(problem, moves, legs, start, best, longest, deadline):
             if time.monotonic() > deadline:
                 return False
             following = site.copy()
-            if deliver(problem, moves, following, legs[k], len(taken) + 1) and not worse(following):
-                if not extend(following, (*taken, k)):
-                    return False
+            if deliver(problem, moves, following, legs[k], len(taken) + 1) and not worse(following) \
+                    and not extend(following, (*taken, k)):
+                return False
         return True
 
     finished = extend(start, ())
@@ -241,7 +242,7 @@ def test_an_order_of_thousands_of_deliveries(cube, tmp_path):
     far above the cube, then the cube's 12 deliveries, against a worse order of the cube. The search
     reaches the end of the first order and keeps it: a permutation of every delivery, no longer in
     schedule or steps than the cube's own, and the simulator accepts its plan."""
-    task, moves, actions = cube
+    _, _, actions = cube
     path = tmp_path / "tall.yaml"
     path.write_text(CUBE_TALL)
     tall = inchworm.load(path, PACKS)
@@ -249,7 +250,7 @@ def test_an_order_of_thousands_of_deliveries(cube, tmp_path):
     cube_legs = [Leg.of(d) for d in deliveries(actions)]
     planned = _sites(tall.problem, tall_moves, cube_legs, root(tall.problem))[-1]
     worse = None
-    for j, i in ((j, i) for j in range(len(cube_legs)) for i in range(j + 1, len(cube_legs))):
+    for j, i in itertools.combinations(range(len(cube_legs)), 2):
         order = cube_legs[:]
         order.insert(i, order.pop(j))
         sites = _sites(tall.problem, tall_moves, order, root(tall.problem))
