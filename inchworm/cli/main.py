@@ -141,6 +141,12 @@ def cmd_draw(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def cmd_action_view(args: argparse.Namespace) -> int:
+    from inchworm.viewer.action_command import view_action
+
+    return view_action(tuple(args.actions), args.name, args.html, args.png, args.frame, args.no_serve)
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from inchworm.viewer.command import view
 
@@ -245,6 +251,15 @@ def build_parser() -> argparse.ArgumentParser:
     drawing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
     _add_limit(drawing)
     drawing.set_defaults(run=cmd_draw)
+    action_view = actions_commands.add_parser("view", help="show an action in 3D, every world frame it compiles to")
+    action_view.add_argument("name", metavar="ACTION")
+    action_view.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    action_view.add_argument("--frame", type=int, default=None, metavar="K", help="only the K-th frame (from 1)")
+    action_view.add_argument("--html", default=None, metavar="FILE")
+    action_view.add_argument("--png", default=None, metavar="FILE")
+    action_view.add_argument("--no-serve", action="store_true", help="do not start the live server")
+    _add_limit(action_view)
+    action_view.set_defaults(run=cmd_action_view)
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)

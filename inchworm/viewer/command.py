@@ -6,6 +6,7 @@ import signal
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from typing import TYPE_CHECKING
@@ -19,6 +20,8 @@ from inchworm.simulator.schedule import (
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
+    from meshcat import Visualizer
+
     from inchworm.model.problem import Problem
     from inchworm.task import PlanLike, Task
     from inchworm.viewer.scene import Scene
@@ -109,7 +112,7 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def _serve(server: Server, scene: Scene) -> ExitCode:
+def serve(server: Server, scene: Scene) -> ExitCode:
     """Keep the server up until Ctrl-C (or SIGTERM)."""
     print(f"meshcat is showing {scene.name} at {server.web_url}")
     print("press Ctrl-C to stop the server", flush=True)
@@ -129,24 +132,34 @@ def _serve(server: Server, scene: Scene) -> ExitCode:
 def _present(task: Task, states: list[State], labels: list[str], html: str | Path | None,
              png: str | Path | None, unit: str = "step") -> tuple[Server, Scene]:
     """Start meshcat's server, draw the scene, and write the page or its screenshot when asked."""
-    from inchworm.viewer.page import standalone
-    from inchworm.viewer.scene import build_scene, draw
-    from inchworm.viewer.server import start as start_server
+    from inchworm.viewer.scene import build_scene
 
     scene = build_scene(task.problem, states, labels, unit)
-    server = start_server()
+    return present(scene, html, png), scene
+
+
+def present(scene: Scene, html: str | Path | None, png: str | Path | None,
+            paint: Callable[[Visualizer, Scene], None] | None = None, server: Server | None = None,
+            png_state: int | str = "end") -> Server:
+    """``paint`` the scene (``scene.draw`` by default) on ``server`` (or a new meshcat server); write the page,
+    or the PNG of state ``png_state``."""
+    from inchworm.viewer.page import standalone
+    from inchworm.viewer.scene import draw
+    from inchworm.viewer.server import start as start_server
+
+    server = server or start_server()
     try:
-        draw(server.vis, scene)
+        (paint or draw)(server.vis, scene)
         if html is not None or png is not None:
             page = standalone(server.vis.static_html(), scene)
             if html is not None:
                 _write(Path(html), page)
             if png is not None:
-                _write(Path(png), screenshot(page))
+                _write(Path(png), screenshot(page, png_state))
     except BaseException:
         server.stop()
         raise
-    return server, scene
+    return server
 
 
 def show(task: Task, plan: PlanLike | None = None, html: str | Path | None = None,
@@ -174,6 +187,6 @@ def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str
         return ExitCode.OK
     server, scene = _present(task, states, labels, html, png, unit)
     try:
-        return ExitCode.OK if no_serve else _serve(server, scene)
+        return ExitCode.OK if no_serve else serve(server, scene)
     finally:
         server.stop()

@@ -36,5 +36,11 @@ GOAL_CELLS = Style("goal: cells and poses", _rgb(0x9B4DCA), 0.4)
 BOUNDS = Style("grid bounds", _rgb(0x3C4048), lines=True)
 FLOOR = Style("floor", _rgb(0xAEB4BD), lines=True)
 
+# ``inchworm actions view``: what an action's schema asks of the cells around the mover.
+MUST_SUPPORT = Style("must be supported", _rgb(0x23A047))
+MUST_OCCUPY = Style("must be occupied", _rgb(0xB0279A))
+MUST_FREE = Style("must be free", _rgb(0xE8413C), 0.4)
+OTHER_POSE = Style("mover's other pose", _rgb(0x3A4A66), lines=True)
+
 BACKGROUND_TOP = _rgb(0xF7F8FA)
 BACKGROUND_BOTTOM = _rgb(0xD5DAE1)

@@ -206,16 +206,17 @@ def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequ
     return parts, titles
 
 
-def frame_camera(cells: np.ndarray, hud_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+def frame_camera(cells: np.ndarray, hud_fraction: float,
+                 direction: Sequence[float] = VIEW_DIRECTION) -> tuple[np.ndarray, np.ndarray]:
     """The target and camera offset that show every cell above the HUD band of the view.
 
-    The view direction is fixed; the distance is the smallest at which each corner of the
-    cells' box projects inside the view (aspect 1.25 or wider), and the target is lowered so
-    the box sits in the part of the view the HUD leaves free.
+    The view ``direction`` points from the target towards the camera; the distance is the
+    smallest at which each corner of the cells' box projects inside the view (aspect 1.25 or
+    wider), and the target is lowered so the box sits in the part of the view the HUD leaves free.
     """
     low, high = cells.min(axis=0) - 0.5, cells.max(axis=0) + 0.5
     centre = (low + high) / 2
-    back = np.array(VIEW_DIRECTION) / np.linalg.norm(VIEW_DIRECTION)
+    back = np.array(direction, dtype=float) / np.linalg.norm(direction)
     forward = -back
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
