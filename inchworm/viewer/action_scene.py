@@ -14,14 +14,13 @@ import math
 import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import meshcat
 import meshcat.geometry as g
 import numpy as np
 
-from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.spec import ActionSpec
-from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell, Pose, add, pose_of
 from inchworm.model.grounding import Schema
 from inchworm.viewer import meshes, palette
@@ -80,30 +79,12 @@ class ActionScene:
     scene: Scene
 
 
-def action_frames(specs: tuple[ActionSpec, ...], name: str) -> tuple[ActionSpec, tuple[Schema, ...]]:
-    """The spec called ``name`` and the schema of each lifted action it compiles to (canonical variant)."""
-    spec = next((s for s in specs if s.name == name), None)
-    if spec is None:
-        raise InputError(Position(name, 1, 1), "no such action in the packs given")
-    lifted = lifted_actions(specs, VARIANTS["caco"])
-    return spec, tuple(a.schema for a in lifted if a.schema.spec == name)
-
-
-def select_frame(spec: ActionSpec, schemas: tuple[Schema, ...], number: int | None) -> tuple[int, ...]:
-    """The 1-based numbers of the frames to show: all, or only ``number``."""
-    if number is None:
-        return tuple(range(1, len(schemas) + 1))
-    if not 1 <= number <= len(schemas):
-        raise InputError(spec.source, f"--frame {number}: action '{spec.name}' compiles to {len(schemas)} "
-                                      f"frame{'s' * (len(schemas) > 1)}, numbered 1 to {len(schemas)}")
-    return (number,)
-
-
 def _bounds(cells: Sequence[Cell]) -> tuple[np.ndarray, np.ndarray]:
     array = np.array(cells, dtype=int).reshape(-1, 3)
     return array.min(axis=0), array.max(axis=0)
 
 
+@lru_cache(maxsize=256)
 def _label_panel(text: str) -> Panel:
     return text_panel([text], size=LABEL_FONT)
 
