@@ -39,7 +39,7 @@ FREE_EDGE = 0.9
 GRIP_EDGE = 0.62
 STATES = ("before", "after")
 ASPECT = 1.25  # width / height the layout of many lattices aims at: the narrowest view frame_camera fits
-VIEW_DIRECTION = (0.3, -1.0, 0.5)  # more frontal than a problem's view: the lattices stand in rows and columns
+VIEW_DIRECTION = (0.6, -1.0, 0.6)  # more frontal than a problem's view: the lattices stand in rows and columns
 
 
 @dataclass(frozen=True)
@@ -245,6 +245,6 @@ def draw_action(vis: meshcat.Visualizer, action: ActionScene) -> None:
     for label in action.labels:
         size = [label.height * label.panel.width / label.panel.height, label.height, 1e-6]
         texture = g.ImageTexture(g.PngImage(label.panel.png), wrap=[1001, 1001])
-        material = g.MeshBasicMaterial(map=texture, transparent=True, side=2)
+        material = g.MeshBasicMaterial(map=texture, transparent=True, side=0)  # FrontSide: the mirrored back is culled
         vis[label.path].set_object(g.Mesh(g.Box(size), material))
         vis[label.path].set_transform(_facing_camera(label.centre))
