@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 import pytest
+from conftest import assert_refused, run_cli
 from PIL import Image
 
-from conftest import assert_refused, run_cli
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import load_actions
 from inchworm.errors import InputError
@@ -73,7 +73,7 @@ def _part(action: ActionScene, view: FrameView, leaf: str):
 def _box_centres(mesh) -> set[tuple[int, int, int]]:
     """The centres of the boxes of a merged box mesh (8 vertices each), rounded to cells."""
     centres = np.asarray(mesh.vertices).reshape(-1, 8, 3).mean(axis=1)
-    return {tuple(int(round(c)) for c in centre) for centre in centres if np.allclose(centre, np.round(centre))}
+    return {tuple(round(c) for c in centre) for centre in centres if np.allclose(centre, np.round(centre))}
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))

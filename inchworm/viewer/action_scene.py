@@ -24,11 +24,19 @@ from inchworm.dsl.spec import ActionSpec
 from inchworm.model.geometry import Cell, Pose, add, pose_of
 from inchworm.model.grounding import Schema
 from inchworm.viewer import meshes, palette
-from inchworm.viewer.hud import Panel, legend_panel, text_panel
+from inchworm.viewer.hud import Panel, text_panel
 from inchworm.viewer.palette import Style
 from inchworm.viewer.scene import (
-    HUD, HUD_MARGIN, HUD_MAX_WIDTH, HUD_REFERENCE_HEIGHT, ROOT, SCENE_SIZE, HudPart, Part, Scene,
-    draw, frame_camera,
+    HUD_REFERENCE_HEIGHT,
+    ROOT,
+    SCENE_SIZE,
+    HudPart,
+    Part,
+    Scene,
+    draw,
+    frame_camera,
+    label_part,
+    legend_part,
 )
 
 GAP = 2  # empty lattice units between two neighbouring lattices
@@ -196,18 +204,10 @@ def _heading(spec: ActionSpec, views: Sequence[FrameView], total: int, state: in
 
 def hud_parts(spec: ActionSpec, views: Sequence[FrameView], total: int) -> tuple[list[HudPart], list[str]]:
     """The legend at the bottom of the view and, above it, one heading per state; and the page titles."""
-    legend = legend_panel(legend_styles(spec, [v.schema for v in views]))
-    half = HUD_REFERENCE_HEIGHT / 2
-    legend_scale = min(1.0, HUD_MAX_WIDTH / legend.width)
-    legend_y = -half + HUD_MARGIN + legend.height * legend_scale / 2
-    parts = [HudPart(f"{HUD}/legend", legend, legend_y, legend_scale)]
-    bottom = legend_y + legend.height * legend_scale / 2 + HUD_MARGIN / 2
-    for state, name in enumerate(STATES):
-        panel = text_panel(_heading(spec, views, total, state))
-        scale = min(1.0, HUD_MAX_WIDTH / panel.width)
-        parts.append(HudPart(f"{HUD}/labels/{state:04d}", panel, bottom + panel.height * scale / 2, scale,
-                             (state, state)))
-    return parts, [f"inchworm · {spec.name}: {name}" for name in STATES]
+    legend, bottom = legend_part(legend_styles(spec, [v.schema for v in views]))
+    headings = [label_part(state, _heading(spec, views, total, state), bottom, (state, state))
+                for state in range(len(STATES))]
+    return [legend, *headings], [f"inchworm · {spec.name}: {name}" for name in STATES]
 
 
 def build_action_scene(spec: ActionSpec, schemas: tuple[Schema, ...], numbers: Sequence[int]) -> ActionScene:

@@ -188,22 +188,30 @@ def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequ
     ``unit`` names what leads from one state to the next: a plan's "step" or a schedule's "time step".
     """
     steps = len(states) - 1
-    legend = legend_panel(_legend_styles(problem))
-    half = HUD_REFERENCE_HEIGHT / 2
-    legend_scale = min(1.0, HUD_MAX_WIDTH / legend.width)
-    legend_y = -half + HUD_MARGIN + legend.height * legend_scale / 2
-    parts = [HudPart(f"{HUD}/legend", legend, legend_y, legend_scale)]
-    label_bottom = legend_y + legend.height * legend_scale / 2 + HUD_MARGIN / 2
+    legend, label_bottom = legend_part(_legend_styles(problem))
+    parts = [legend]
     titles = []
     for index, state in enumerate(states):
         head = f"{name}: initial state" if index == 0 else f"{name}: {unit} {index}/{steps}  {labels[index - 1]}"
-        panel = text_panel([head, _state_line(problem, state)])
-        scale = min(1.0, HUD_MAX_WIDTH / panel.width)
-        y = label_bottom + panel.height * scale / 2
         frames = (index, index) if steps else None
-        parts.append(HudPart(f"{HUD}/labels/{index:04d}", panel, y, scale, frames))
+        parts.append(label_part(index, [head, _state_line(problem, state)], label_bottom, frames))
         titles.append(f"inchworm · {head}")
     return parts, titles
+
+
+def legend_part(styles: Sequence[Style]) -> tuple[HudPart, float]:
+    """The legend at the bottom of the view, and the height above the view's centre where labels start."""
+    legend = legend_panel(styles)
+    scale = min(1.0, HUD_MAX_WIDTH / legend.width)
+    y = -HUD_REFERENCE_HEIGHT / 2 + HUD_MARGIN + legend.height * scale / 2
+    return HudPart(f"{HUD}/legend", legend, y, scale), y + legend.height * scale / 2 + HUD_MARGIN / 2
+
+
+def label_part(index: int, lines: Sequence[str], bottom: float, frames: tuple[int, int] | None) -> HudPart:
+    """The label of state ``index``: ``lines`` on a panel whose bottom edge is at ``bottom``."""
+    panel = text_panel(lines)
+    scale = min(1.0, HUD_MAX_WIDTH / panel.width)
+    return HudPart(f"{HUD}/labels/{index:04d}", panel, bottom + panel.height * scale / 2, scale, frames)
 
 
 def frame_camera(cells: np.ndarray, hud_fraction: float,
