@@ -1,4 +1,4 @@
-"""``inchworm actions view NAME [--actions PACK...] [--html FILE | --png FILE] [--frame K] [--no-serve]``."""
+"""``inchworm actions view NAME [--actions PACK...] [--html FILE] [--png FILE] [--frame K] [--no-serve]``."""
 
 from __future__ import annotations
 
