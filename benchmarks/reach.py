@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 from inchworm import limits  # noqa: E402
 from inchworm.compiler.reach import unreachable_reason  # noqa: E402
-from inchworm.planner.translator import run_translator  # noqa: E402
+from inchworm.compiler.translator import run_translator  # noqa: E402
 from inchworm.task import load  # noqa: E402
 
 SETS = {"high": (("paper",), [10, 15, 20, 40, 60, 100, 150]), "sealed": (("paper", "bridge"), [8, 10, 12, 20, 30, 40])}

@@ -53,6 +53,7 @@ def test_errors_carry_the_cli_line_and_exit_code(write_file, cli):
     assert result.returncode == raised.value.exit_code == ExitCode.BAD_INPUT
 
 
+@pytest.mark.fd
 def test_no_plan_is_a_typed_error(write_file):
     task = inchworm.load(write_file("lonely.yaml", UNSOLVABLE))
     with pytest.raises(inchworm.NoPlanError) as raised:
@@ -66,8 +67,9 @@ def test_plan_forms_read_into_the_same_steps(tmp_path):
     plan_file = tmp_path / "plan.txt"
     plan_file.write_text(result.text())
     labels = [s.label for s in task.steps(result)]
-    assert labels == list(result.steps)
-    assert [s.label for s in task.steps(plan_file)] == labels == [s.label for s in task.steps(list(result.steps))]
+    assert labels == list(result.labels)
+    assert [s.label for s in task.steps(plan_file)] == labels == [s.label for s in task.steps(list(result.labels))]
+    assert task.steps(list(result.steps)) == list(result.steps)
     assert task.validate(plan_file).states == result.states
 
 

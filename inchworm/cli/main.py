@@ -27,13 +27,14 @@ def load_task(args: argparse.Namespace) -> Task:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from inchworm.planner import PlanOptions
+    from inchworm.planner.base import PlanOptions
 
     started = time.monotonic()  # the wall-clock time limit bounds the whole command, loading included
     task = load_task(args)
     outdir = Path(args.output)
     for stale in ("plan.txt", "schedule.json", "output.sas"):  # never leave old outputs looking like this run's
         (outdir / stale).unlink(missing_ok=True)
+    written = list(task.write_pddl(outdir))
     options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
                           memory_limit=args.memory_limit, workdir=outdir, fd_alias=args.fd_alias,
                           fd_search=args.fd_search, started=started,
@@ -41,13 +42,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = task.plan(options=options)
     plan_file = write_atomic(outdir / "plan.txt", result.text())
     print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
-    written = [outdir / "domain.pddl", outdir / "problem.pddl"]
     written += [outdir / "output.sas"] if (outdir / "output.sas").exists() else []  # Fast Downward read our FDR
     written += [plan_file]
     if args.schedule:
         from inchworm.cli.schedule import summary_line, write_schedule
 
-        schedule = task.schedule(result.simulator_steps)
+        schedule = task.schedule(result.steps)
         written.append(write_schedule(schedule, outdir / "schedule.json"))
         print(summary_line(schedule))
     print("wrote " + ", ".join(map(str, written)))
@@ -139,6 +139,12 @@ def cmd_draw(args: argparse.Namespace) -> int:
         specs = tuple(s for s in specs if s.name in args.names)
     print(draw_all(specs))
     return ExitCode.OK
+
+
+def cmd_action_view(args: argparse.Namespace) -> int:
+    from inchworm.viewer.action_command import view_action
+
+    return view_action(tuple(args.actions), args.name, args.html, args.png, args.frame, args.no_serve)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -251,6 +257,15 @@ def build_parser() -> argparse.ArgumentParser:
     drawing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
     _add_limit(drawing)
     drawing.set_defaults(run=cmd_draw)
+    action_view = actions_commands.add_parser("view", help="show an action in 3D, every world frame it compiles to")
+    action_view.add_argument("name", metavar="ACTION")
+    action_view.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
+    action_view.add_argument("--frame", type=int, default=None, metavar="K", help="only the K-th frame (from 1)")
+    action_view.add_argument("--html", default=None, metavar="FILE")
+    action_view.add_argument("--png", default=None, metavar="FILE")
+    action_view.add_argument("--no-serve", action="store_true", help="do not start the live server")
+    _add_limit(action_view)
+    action_view.set_defaults(run=cmd_action_view)
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)
@@ -264,9 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     reach = commands.add_parser("reach", help="the lattice points some build with these packs could ever touch")
     _add_common(reach)
     reach.add_argument("--compare", nargs="+", default=None, metavar="PACK", help="show what these packs add")
-    given = reach.add_mutually_exclusive_group()
-    given.add_argument("--html", default=None, metavar="FILE")
-    given.add_argument("--png", default=None, metavar="FILE")
+    reach.add_argument("--html", default=None, metavar="FILE")
+    reach.add_argument("--png", default=None, metavar="FILE")
     reach.add_argument("--no-serve", action="store_true", help="do not start the live server")
     reach.set_defaults(run=cmd_reach)
 

@@ -6,6 +6,7 @@ import signal
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from typing import TYPE_CHECKING
@@ -19,6 +20,8 @@ from inchworm.simulator.schedule import (
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
+    from meshcat import Visualizer
+
     from inchworm.model.problem import Problem
     from inchworm.task import PlanLike, Task
     from inchworm.viewer.scene import Scene
@@ -109,7 +112,7 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def _serve(server: Server, scene: Scene) -> ExitCode:
+def serve(server: Server, scene: Scene) -> ExitCode:
     """Keep the server up until Ctrl-C (or SIGTERM)."""
     print(f"meshcat is showing {scene.name} at {server.web_url}")
     print("press Ctrl-C to stop the server", flush=True)
@@ -132,25 +135,27 @@ def _present(task: Task, states: list[State], labels: list[str], html: str | Pat
     from inchworm.viewer.scene import build_scene
 
     scene = build_scene(task.problem, states, labels, unit)
-    return publish(scene, html, png), scene
+    return present(scene, html, png), scene
 
 
-def publish(scene: Scene, html: str | Path | None = None, png: str | Path | None = None,
-            state: int | str = "end") -> Server:
-    """Start meshcat's server with ``scene`` drawn; write its standalone page, or its PNG at ``state``, when asked."""
+def present(scene: Scene, html: str | Path | None, png: str | Path | None,
+            paint: Callable[[Visualizer, Scene], None] | None = None, server: Server | None = None,
+            png_state: int | str = "end") -> Server:
+    """``paint`` the scene (``scene.draw`` by default) on ``server`` (or a new meshcat server); write the page,
+    or the PNG of state ``png_state``."""
     from inchworm.viewer.page import standalone
     from inchworm.viewer.scene import draw
     from inchworm.viewer.server import start as start_server
 
-    server = start_server()
+    server = server or start_server()
     try:
-        draw(server.vis, scene)
+        (paint or draw)(server.vis, scene)
         if html is not None or png is not None:
             page = standalone(server.vis.static_html(), scene)
             if html is not None:
                 _write(Path(html), page)
             if png is not None:
-                _write(Path(png), screenshot(page, state))
+                _write(Path(png), screenshot(page, png_state))
     except BaseException:
         server.stop()
         raise
@@ -182,6 +187,6 @@ def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str
         return ExitCode.OK
     server, scene = _present(task, states, labels, html, png, unit)
     try:
-        return ExitCode.OK if no_serve else _serve(server, scene)
+        return ExitCode.OK if no_serve else serve(server, scene)
     finally:
         server.stop()

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Style:
+    """How one kind of part is drawn: its legend label, colour, opacity, and surfaces or lines."""
+
     label: str
     rgb: tuple[float, float, float]
     opacity: float = 1.0
@@ -37,6 +39,12 @@ REACH = Style("reachable point", _rgb(0x1FA8B8))
 REACH_ADDED = Style("reachable point added by more packs", _rgb(0xA6C81E))
 BOUNDS = Style("grid bounds", _rgb(0x3C4048), lines=True)
 FLOOR = Style("floor", _rgb(0xAEB4BD), lines=True)
+
+# ``inchworm actions view``: what an action's schema asks of the cells around the mover.
+MUST_SUPPORT = Style("must be supported", _rgb(0x23A047))
+MUST_OCCUPY = Style("must be occupied", _rgb(0xB0279A))
+MUST_FREE = Style("must be free", _rgb(0xE8413C), 0.4)
+OTHER_POSE = Style("mover's other pose", _rgb(0x3A4A66), lines=True)
 
 BACKGROUND_TOP = _rgb(0xF7F8FA)
 BACKGROUND_BOTTOM = _rgb(0xD5DAE1)

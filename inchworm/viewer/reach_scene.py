@@ -13,18 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from inchworm.compiler.reach import ReachMap, missing_parts, pack_label, reason
+from inchworm.compiler.reach import ReachMap, missing_parts, pack_label, reach_map, reason
+from inchworm.compiler.task import CompiledTask, compile_task
 from inchworm.errors import ExitCode
 from inchworm.model.problem import Problem
-from inchworm.task import Task, load
 from inchworm.viewer import meshes, palette
 from inchworm.viewer.browser import chromium
-from inchworm.viewer.command import _serve, publish
-from inchworm.viewer.hud import legend_panel, text_panel
+from inchworm.viewer.command import present, serve
 from inchworm.viewer.palette import Style
 from inchworm.viewer.scene import (
-    HUD, HUD_MARGIN, HUD_MAX_WIDTH, HUD_REFERENCE_HEIGHT, ROOT, SCENE_SIZE, HudPart, Part, Scene, _framed_cells,
-    _legend_styles, frame_camera, world_parts,
+    HUD_REFERENCE_HEIGHT, ROOT, SCENE_SIZE, HudPart, Part, Scene, _framed_cells, _legend_styles, frame_camera,
+    label_part, legend_part, world_parts,
 )
 
 POINT = 0.34  # edge of the cube drawn on a reachable point
@@ -91,26 +90,22 @@ class Comparison:
         return "goal unreachable: " + reason(self.problem, found, missing, packs).removeprefix("no plan: ")
 
 
+def _reach(task: CompiledTask) -> ReachMap:
+    return reach_map(task.problem, task.actions, task.variant)
+
+
 def compare(problem: str | Path, actions: list[str], variant: str, extra: list[str] | None) -> Comparison:
-    task = load(problem, tuple(actions), variant)
-    base = task.reach_map()
+    task = compile_task(problem, tuple(actions), variant)
     if not extra:
-        return Comparison(task.problem, pack_label(task.specs), base)
-    more: Task = load(problem, tuple(actions) + tuple(extra), variant)
+        return Comparison(task.problem, pack_label(task.specs), _reach(task))
+    more = compile_task(problem, tuple(actions) + tuple(extra), variant)
     extra_label = "+".join(dict.fromkeys(Path(e).name for e in extra))
-    return Comparison(task.problem, pack_label(task.specs), base, extra_label, more.reach_map())
+    return Comparison(task.problem, pack_label(task.specs), _reach(task), extra_label, _reach(more))
 
 
 def _hud(name: str, comparison: Comparison, styles: list[Style]) -> list[HudPart]:
-    legend = legend_panel(styles)
-    half = HUD_REFERENCE_HEIGHT / 2
-    legend_scale = min(1.0, HUD_MAX_WIDTH / legend.width)
-    legend_y = -half + HUD_MARGIN + legend.height * legend_scale / 2
-    label = text_panel([f"{name}: the reach map"] + comparison.short_lines())
-    scale = min(1.0, HUD_MAX_WIDTH / label.width)
-    label_y = legend_y + legend.height * legend_scale / 2 + HUD_MARGIN / 2 + label.height * scale / 2
-    return [HudPart(f"{HUD}/legend", legend, legend_y, legend_scale),
-            HudPart(f"{HUD}/labels/0000", label, label_y, scale)]
+    legend, bottom = legend_part(styles)
+    return [legend, label_part(0, [f"{name}: the reach map"] + comparison.short_lines(), bottom, None)]
 
 
 def build_reach_scene(comparison: Comparison) -> Scene:
@@ -143,8 +138,8 @@ def reach_command(problem: str, actions: list[str], variant: str, extra: list[st
     if no_serve and html is None and png is None:
         return ExitCode.OK
     scene = build_reach_scene(comparison)
-    server = publish(scene, html, png, 0)
+    server = present(scene, html, png, png_state=0)
     try:
-        return ExitCode.OK if no_serve else _serve(server, scene)
+        return ExitCode.OK if no_serve else serve(server, scene)
     finally:
         server.stop()
