@@ -239,15 +239,14 @@ def _first(seen: np.ndarray, facts: np.ndarray, scratch: np.ndarray) -> np.ndarr
     return facts
 
 
-def _count_down(missing: np.ndarray, hits: np.ndarray, scratch: np.ndarray) -> np.ndarray:
-    """Subtract one per hit (repeats included); return the distinct hits that reach zero."""
-    keep = _distinct(hits, scratch)
-    distinct, rest = hits[keep], hits[~keep]
-    missing[distinct] -= 1
-    while len(rest):
-        keep = _distinct(rest, scratch)
-        missing[rest[keep]] -= 1
-        rest = rest[~keep]
+def _count_down(missing: np.ndarray, hits: np.ndarray) -> np.ndarray:
+    """Subtract one per hit (repeats included); return the distinct hits that reach zero.
+
+    One sort (``np.unique``) of the layer's hits: an action hit by several new facts at once
+    is common, and scattering the repeats pass by pass took twice as long.
+    """
+    distinct, repeats = np.unique(hits, return_counts=True)
+    missing[distinct] -= repeats.astype(missing.dtype)
     return distinct[missing[distinct] == 0]
 
 
@@ -282,7 +281,7 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
             at = new_poses[new_poses % space.angles == angle] // space.angles
             touched.append((at[:, None] + needs[None, :]).ravel())
         hit = np.concatenate(touched)
-        now = np.concatenate([now, _count_down(missing, hit[program.fit[hit]], scratch)])
+        now = np.concatenate([now, _count_down(missing, hit[program.fit[hit]])])
         fired.append(now)
         layout, origin = np.divmod(now, cells)
         final = origin[:, None] + program.after[layout]
