@@ -100,7 +100,7 @@ def main() -> None:
     ratios = [r["ratio"] for r in rows if r["ratio"] is not None]
     print(f"median relaxation {statistics.median(r['relaxation_s'] for r in rows):.3f} s, "
           f"slowest {max(r['relaxation_s'] for r in rows):.3f} s; median ratio "
-          f"{statistics.median(ratios) if ratios else '-'}x where the translator finished")
+          f"{round(statistics.median(ratios), 1) if ratios else '-'}x where the translator finished")
     RESULTS.mkdir(parents=True, exist_ok=True)
     out = RESULTS / "reach.csv"
     with open(out, "w", newline="", encoding="utf-8") as handle:
