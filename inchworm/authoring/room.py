@@ -13,6 +13,7 @@ from inchworm.model.grounding import build_schemas
 from inchworm.model.problem import Aperture, Goal, Problem
 
 DEFAULT_ROOM = "<default room>"
+TEST_ROOM = "<test room>"
 
 
 def extent(specs: tuple[ActionSpec, ...]) -> int:
@@ -38,7 +39,27 @@ def default_room(specs: tuple[ActionSpec, ...], robots: int = 4) -> Problem:
 
 def describe(problem: Problem, long: bool = False) -> str:
     """Where the actions are checked, as a message says it: "on FILE" or "in the default room"."""
+    if problem.path == TEST_ROOM:
+        X, Y, Z = problem.size
+        return f"in the test room ({X} x {Y} x {Z}, apertures along x, y and z)"
     if problem.path != DEFAULT_ROOM:
         return f"on {problem.path}"
     X, Y, Z = problem.size
     return f"in the default room ({X} x {Y} x {Z}, apertures along x, y and z)" if long else "in the default room"
+
+
+def small_room(robots: int = 3) -> Problem:
+    """The room where the direct FDR and the translator's task are explored whole: 9 x 4 x 6, three robots."""
+    aperture = Aperture(Pose((0, 1, 1), 0))
+    return Problem("<small room>", (9, 4, 6), robots, (aperture,), frozenset(), (), Goal(occupied=((0, 1, 1),)))
+
+
+def test_room(specs: tuple[ActionSpec, ...], robots: int = 4) -> Problem:
+    """The room of ``actions test``: (E + 4) x E x E for the packs' extent E, apertures along x, y and z at its walls.
+
+    Smaller than the default room of ``check``: the random walks index every ground action.
+    """
+    reach = extent(specs)
+    X, Y = reach + 4, reach
+    apertures = (Aperture(Pose((0, 1, 1), 0)), Aperture(Pose((X - 2, 0, 1), 1)), Aperture(Pose((1, Y - 2, 1), 2)))
+    return Problem(TEST_ROOM, (X, Y, reach), robots, apertures, frozenset(), (), Goal(occupied=((0, 1, 1),)))

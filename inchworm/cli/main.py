@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+from inchworm.authoring.command import plan_count
 from inchworm.cli.schedule import cmd_schedule
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
@@ -141,6 +142,18 @@ def cmd_draw(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    from inchworm.authoring.command import check_command
+
+    return check_command(args.packs, args.problem)
+
+
+def cmd_test(args: argparse.Namespace) -> int:
+    from inchworm.authoring.command import test_command
+
+    return test_command(args.packs, args.problem, args.plans, args.seed, args.full_validator)
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from inchworm.viewer.command import view
 
@@ -245,6 +258,22 @@ def build_parser() -> argparse.ArgumentParser:
     drawing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
     _add_limit(drawing)
     drawing.set_defaults(run=cmd_draw)
+    checking = actions_commands.add_parser("check", help="lint packs: dead and redundant actions, inverses, "
+                                                         "ground operators (docs/authoring.md)")
+    checking.add_argument("packs", nargs="+", metavar="PACK")
+    checking.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help="default: the default room")
+    _add_limit(checking)
+    checking.set_defaults(run=cmd_check)
+    testing = actions_commands.add_parser("test", help="random plans judged by the simulator and unified-planning; "
+                                                       "the direct FDR against the translator's")
+    testing.add_argument("packs", nargs="+", metavar="PACK")
+    testing.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help="default: the test room")
+    testing.add_argument("--plans", type=plan_count, default=200, metavar="N", help="per variant (default 200)")
+    testing.add_argument("--seed", type=int, default=0, metavar="S")
+    testing.add_argument("--full-validator", action="store_true",
+                         help="run unified-planning's SequentialPlanValidator on every plan (slow)")
+    _add_limit(testing)
+    testing.set_defaults(run=cmd_test)
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)

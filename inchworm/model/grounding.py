@@ -14,7 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from inchworm.dsl.spec import ActionSpec
-from inchworm.model.geometry import Cell, Frame, Pose, aperture_frame, frames_for, pose_of, sub
+from inchworm.model.geometry import Cell, Frame, Pose, add, aperture_frame, frames_for, pose_of, sub
 from inchworm.model.problem import Problem
 
 
@@ -217,8 +217,11 @@ class Grounding:
     def by_mover(self) -> dict[Pose | None, tuple[GroundAction, ...]]:
         """Ground actions by the canonical pose of their mover (None: insertions)."""
         index: dict[Pose | None, list[GroundAction]] = {}
-        for action in self.actions():
-            index.setdefault(action.before_pose, []).append(action)
+        for schema, origins in zip(self.schemas, self.origins):
+            mover = pose_of(schema.before) if schema.before else None  # its pose at the origin (0, 0, 0)
+            for x, y, z in origins.tolist():
+                pose = None if mover is None else Pose(add(mover.origin, (x, y, z)), mover.axis)
+                index.setdefault(pose, []).append(GroundAction(schema, (x, y, z)))
         return {pose: tuple(actions) for pose, actions in index.items()}
 
     def candidates(self, poses) -> list[GroundAction]:
