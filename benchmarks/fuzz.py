@@ -99,7 +99,7 @@ def cases(count: int, work: Path) -> list[dict]:
 
 
 def _labels(problem: Path) -> list[str]:
-    from differential import random_walk
+    from inchworm.authoring.differential import random_walk
 
     from inchworm import load
     from inchworm.simulator import initial_state
@@ -183,7 +183,7 @@ def judge(case: dict, result: dict) -> str:
 
 def agreement(count: int, work: Path) -> tuple[int, int, int]:
     """Random, corrupted plans: (valid, invalid, disagreements) of validate against unified-planning."""
-    from differential import random_walk
+    from inchworm.authoring.differential import random_walk
     from unified_planning.engines.plan_validator import SequentialPlanValidator
     from unified_planning.io import PDDLReader
     from unified_planning.shortcuts import get_environment

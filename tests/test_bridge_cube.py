@@ -17,7 +17,7 @@ from inchworm.dsl.packs import load_actions
 from inchworm.model.geometry import Cell, Pose, neighbours
 from inchworm.model.problem import Problem, load_problem
 from inchworm.simulator import Robot, State, check_global, replay
-from differential import compare_with_translator, random_walk
+from inchworm.authoring.differential import compare_with_translator, random_walk
 
 PACKS = ("paper", "bridge")
 TIME_LIMIT = "100"  # seconds for Fast Downward; each plan takes 10 to 20 s on 2 cores

@@ -9,16 +9,13 @@ from __future__ import annotations
 
 import io
 import random
-import subprocess
-import sys
-from collections import deque
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from conftest import EXAMPLES, run_cli
+from inchworm.authoring.fdr_equal import Sas, compare_fdr, explore, translate
 from inchworm.compiler import pddl
 from inchworm.compiler.fdr import fdr_text, write_fdr
 from inchworm.compiler.naming import PlanReader
@@ -29,164 +26,6 @@ from inchworm.model.grounding import WorldMasks, ground_origins
 from inchworm.model.problem import load_problem
 from inchworm.planner import run_planner
 from inchworm.simulator import replay
-
-Fact = tuple[int, int]
-
-
-@dataclass(frozen=True)
-class Operator:
-    name: str
-    conditions: tuple[Fact, ...]
-    effects: tuple[tuple[tuple[Fact, ...], int, int], ...]  # (effect conditions, var, value)
-
-
-@dataclass(frozen=True)
-class Sas:
-    """An ``output.sas`` file, parsed strictly (version 3)."""
-
-    values: tuple[tuple[str, ...], ...]
-    layers: tuple[int, ...]
-    init: tuple[int, ...]
-    goal: tuple[Fact, ...]
-    operators: tuple[Operator, ...]
-    axioms: tuple[tuple[tuple[Fact, ...], int, int], ...]
-
-    @staticmethod
-    def parse(text: str) -> Sas:
-        lines = iter(text.split("\n"))
-        take = lambda: next(lines)  # noqa: E731
-        ints = lambda: tuple(int(w) for w in take().split())  # noqa: E731
-
-        def expect(word: str) -> None:
-            line = take()
-            assert line == word, f"expected {word!r}, found {line!r}"
-
-        expect("begin_version"), expect("3"), expect("end_version")
-        expect("begin_metric"), expect("0"), expect("end_metric")
-        values, layers = [], []
-        for index in range(int(take())):
-            expect("begin_variable")
-            assert take() == f"var{index}"
-            layers.append(int(take()))
-            values.append(tuple(take() for _ in range(int(take()))))
-            expect("end_variable")
-        for _ in range(int(take())):
-            expect("begin_mutex_group")
-            for _ in range(int(take())):
-                take()
-            expect("end_mutex_group")
-        expect("begin_state")
-        init = tuple(int(take()) for _ in values)
-        expect("end_state")
-        expect("begin_goal")
-        goal = tuple(ints() for _ in range(int(take())))
-        expect("end_goal")
-        operators = []
-        for _ in range(int(take())):
-            expect("begin_operator")
-            name = take()
-            conditions = [ints() for _ in range(int(take()))]
-            effects = []
-            for _ in range(int(take())):
-                words = ints()
-                k = words[0]
-                cond = tuple(zip(words[1:1 + 2 * k:2], words[2:2 + 2 * k:2]))
-                var, pre, post = words[1 + 2 * k:]
-                if pre >= 0:
-                    conditions.append((var, pre))
-                effects.append((cond, var, post))
-            assert int(take()) == 1
-            expect("end_operator")
-            operators.append(Operator(name, tuple(conditions), tuple(effects)))
-        axioms = []
-        for _ in range(int(take())):
-            expect("begin_rule")
-            cond = tuple(ints() for _ in range(int(take())))
-            var, _, post = ints()
-            axioms.append((cond, var, post))
-            expect("end_rule")
-        assert all(line == "" for line in lines)
-        return Sas(tuple(values), tuple(layers), init, goal, tuple(operators), tuple(axioms))
-
-    def derive(self, state: tuple[int, ...]) -> list[int]:
-        """The state with its derived variables evaluated, layer by layer."""
-        full = list(state)
-        for layer in sorted({layer for layer in self.layers if layer >= 0}):
-            changed = True
-            while changed:
-                changed = False
-                for cond, var, value in self.axioms:
-                    if self.layers[var] == layer and full[var] != value and all(full[v] == x for v, x in cond):
-                        full[var] = value
-                        changed = True
-        return full
-
-    def is_goal(self, state: tuple[int, ...]) -> bool:
-        full = self.derive(state)
-        return all(full[v] == x for v, x in self.goal)
-
-    def successors(self, state: tuple[int, ...]):
-        full = self.derive(state)
-        for op in self.operators:
-            if all(full[v] == x for v, x in op.conditions):
-                after = list(state)
-                for cond, var, value in op.effects:
-                    if all(full[v] == x for v, x in cond):
-                        after[var] = value
-                yield op.name, tuple(after)
-
-    def atoms(self) -> list[list[frozenset[str]]]:
-        """Per variable and value: the PDDL atoms it makes true (derived variables: none)."""
-        table = []
-        for values, layer in zip(self.values, self.layers):
-            row = []
-            for name in values:
-                atoms: set[str] = set()
-                if layer < 0 and name.startswith("Atom "):
-                    atom = name[len("Atom "):]
-                    atoms.add(atom)
-                    if atom.startswith("supported("):
-                        atoms.add("dyn_at(" + atom[len("supported("):])
-                row.append(frozenset(atoms))
-            table.append(row)
-        return table
-
-
-def explore(sas: Sas, keep: set[str], limit: int = 200_000):
-    """Breadth-first search: the projected transition system and the projected goal states."""
-    atoms = sas.atoms()
-    project = lambda s: frozenset(a for v, x in enumerate(s) for a in atoms[v][x] & keep)  # noqa: E731
-    seen = {sas.init}
-    queue = deque([sas.init])
-    edges: dict[frozenset, set] = {}
-    goals = set()
-    while queue:
-        state = queue.popleft()
-        here = project(state)
-        if sas.is_goal(state):
-            goals.add(here)
-        out = edges.setdefault(here, set())
-        for name, after in sas.successors(state):
-            out.add((name, project(after)))
-            if after not in seen:
-                seen.add(after)
-                queue.append(after)
-        assert len(seen) < limit, "state space too large for the test"
-    return edges, goals, len(seen)
-
-
-def named_atoms(sas: Sas) -> set[str]:
-    return {a for row in sas.atoms() for atoms in row for a in atoms}
-
-
-def translate(problem, actions, variant, workdir: Path) -> str:
-    workdir.mkdir(parents=True, exist_ok=True)
-    (workdir / "domain.pddl").write_text(pddl.domain_text(actions, variant))
-    (workdir / "problem.pddl").write_text(pddl.problem_text(problem, variant))
-    subprocess.run([sys.executable, "-m", "fast_downward.translate", "domain.pddl", "problem.pddl"],
-                   cwd=workdir, check=True, capture_output=True, timeout=300)
-    return (workdir / "output.sas").read_text()
-
 
 SMALL = {
     "reach5": """
@@ -267,19 +106,12 @@ def packs(tmp_path_factory):
 
 def _compare(problem, specs, variant_name: str, workdir: Path, solvable: bool = True) -> None:
     variant = VARIANTS[variant_name]
-    actions = lifted_actions(specs, variant)
-    ours = Sas.parse(fdr_text(problem, actions, variant))
-    theirs = Sas.parse(translate(problem, actions, variant, workdir))
-    assert {op.name for op in ours.operators} <= {op.name for op in theirs.operators}
-    keep = named_atoms(ours) & named_atoms(theirs)
-    dropped = named_atoms(ours) - keep  # agents: poses robots are placed at, which nothing reads
-    assert all(a.startswith("at_robot(") for a in dropped) and (not dropped or not variant.countable)
-    our_edges, our_goals, our_states = explore(ours, keep)
-    their_edges, their_goals, _ = explore(theirs, keep)
-    assert our_states >= 12
-    assert our_edges == their_edges
-    assert our_goals == their_goals
-    assert bool(our_goals) == solvable
+    result = compare_fdr(problem, lifted_actions(specs, variant), variant, workdir)
+    assert result.difference is None, result.difference
+    # agents: poses robots are placed at, which nothing reads
+    assert all(a.startswith("at_robot(") for a in result.dropped) and (not result.dropped or not variant.countable)
+    assert result.states >= 12
+    assert bool(result.goals) == solvable
 
 
 def _small(name: str, robots: int | None = None) -> str:

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import EXAMPLES
-from differential import random_walk
+from inchworm.authoring.differential import random_walk
 from fuzzing import (expression, option_values, options, pack_texts, plan_bytes, problem_texts, run_command,
                      time_bound, write)
 from inchworm.dsl.expressions import parse

@@ -10,7 +10,7 @@ from itertools import permutations
 
 import pytest
 from conftest import EXAMPLES, assert_refused, run_cli
-from differential import random_walk
+from inchworm.authoring.differential import random_walk
 from test_viewer import REACH10_PLAN, SIZE, colour_pixels, page10, plan10  # noqa: F401 (fixtures)
 
 import inchworm

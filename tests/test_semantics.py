@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 
 import pytest
-from differential import compare_with_translator, random_walk
+from inchworm.authoring.differential import compare_with_translator, random_walk
 from inchworm.compiler.variants import VARIANTS
 from inchworm.simulator import check_global, initial_state
 

@@ -208,6 +208,7 @@ class FdrComparison:
     operators: int  # ground operators of the direct FDR
     goals: int  # projected goal states
     difference: str | None
+    dropped: tuple[str, ...] = ()  # atoms only the direct FDR names: the translator drops variables nothing reads
 
 
 def _first_difference(ours: dict, theirs: dict) -> str:
@@ -225,7 +226,11 @@ def _first_difference(ours: dict, theirs: dict) -> str:
 
 def compare_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
                 workdir: Path | None = None, limit: int = 200_000) -> FdrComparison:
-    """Our ``output.sas`` against the translator's, explored whole (keep the room small)."""
+    """Our ``output.sas`` against the translator's, explored whole (keep the room small).
+
+    States are compared on the atoms both files name: the translator leaves out variables
+    that no precondition or goal reads (``dropped``), which cannot change any transition.
+    """
     ours = Sas.parse(fdr_text(problem, actions, variant))
     with tempfile.TemporaryDirectory(prefix="inchworm-fdr-") as scratch:
         theirs = Sas.parse(translate(problem, actions, variant, Path(workdir or scratch)))
@@ -234,13 +239,12 @@ def compare_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
     if only_ours:
         return FdrComparison(0, count, 0, f"operators only in the direct FDR: {only_ours[:3]}")
     keep = named_atoms(ours) & named_atoms(theirs)
-    dropped = sorted(named_atoms(ours) - keep)  # agents: poses robots are placed at, which nothing reads
-    if any(not a.startswith("at_robot(") for a in dropped) or (dropped and variant.countable):
-        return FdrComparison(0, count, 0, f"atoms only the direct FDR names: {dropped[:3]}")
+    dropped = tuple(sorted(named_atoms(ours) - keep))
     our_edges, our_goals, states = explore(ours, keep, limit)
     their_edges, their_goals, _ = explore(theirs, keep, limit)
+    difference = None
     if our_edges != their_edges:
-        return FdrComparison(states, count, len(our_goals), _first_difference(our_edges, their_edges))
-    if our_goals != their_goals:
-        return FdrComparison(states, count, len(our_goals), "the goal states differ")
-    return FdrComparison(states, count, len(our_goals), None)
+        difference = _first_difference(our_edges, their_edges)
+    elif our_goals != their_goals:
+        difference = "the goal states differ"
+    return FdrComparison(states, count, len(our_goals), difference, dropped)
