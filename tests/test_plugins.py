@@ -68,3 +68,14 @@ def test_a_plugin_pack_is_usable_as_actions_name(plugin_python, tmp_path):
 
 def test_without_the_plugin_the_name_is_unknown(cli):
     assert_refused(cli("actions", "list", "--actions", "stride"), "stride:1:1", "no such action pack")
+
+
+@pytest.mark.slow
+@pytest.mark.fd
+def test_actions_test_on_the_plugin_pack(plugin_python):
+    """The pack published as a package: 200 random plans per variant, every verdict agreeing."""
+    result = _inchworm(plugin_python, "actions", "test", "paper", "stride")
+    assert result.returncode == ExitCode.OK, result.stdout + result.stderr
+    rows = [line for line in result.stdout.splitlines() if line.split(" ")[0] in ("caco", "ncaco", "canco", "ncanco")]
+    assert len(rows) == 4 and all(" 200 plans (" in row and "every verdict agrees" in row for row in rows)
+    assert result.stdout.splitlines()[-1].startswith("every verdict agrees")

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from inchworm.authoring.differential import _any_ground, _near_misses, grounded, random_walk
 from inchworm.authoring.fdr_equal import FdrComparison, StateSpaceTooLarge, compare_fdr
-from inchworm.authoring.room import describe, small_room, test_room
+from inchworm.authoring.room import describe, small_room, room_for_tests
 from inchworm.authoring.up_verdicts import Judge, UpVerdict, up_problem
 from inchworm.compiler import pddl
 from inchworm.compiler.variants import VARIANTS, lifted_actions
@@ -218,7 +218,7 @@ def run(specs: tuple, problem: Problem | None, plans: int, seed: int, full_valid
     started = time.monotonic()
     background = _Background(specs)
     background.start()
-    room = test_room(specs) if problem is None else problem
+    room = room_for_tests(specs) if problem is None else problem
     out(f"testing {len(specs)} actions {describe(room)}: {plans} random plans per variant (seed {seed})")
     agree = True
     for offset, variant in enumerate(VARIANTS.values()):

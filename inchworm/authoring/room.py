@@ -54,7 +54,7 @@ def small_room(robots: int = 3) -> Problem:
     return Problem("<small room>", (9, 4, 6), robots, (aperture,), frozenset(), (), Goal(occupied=((0, 1, 1),)))
 
 
-def test_room(specs: tuple[ActionSpec, ...], robots: int = 4) -> Problem:
+def room_for_tests(specs: tuple[ActionSpec, ...], robots: int = 4) -> Problem:
     """The room of ``actions test``: (E + 4) x E x E for the packs' extent E, apertures along x, y and z at its walls.
 
     Smaller than the default room of ``check``: the random walks index every ground action.
