@@ -85,7 +85,7 @@ def test_a_joint_reason_names_the_grip_that_never_comes(lint_pack):
     (lint_pack / "place_line.yaml").unlink()
     report = check(load_actions((str(lint_pack),)))
     traverse = next(f for f in report.findings if "'traverse'" in f.message and f.severity == "error")
-    assert "no build has a supported connector at +4u -1w together with the mover on 0..3u" in traverse.message
+    assert "no build has a supported connector at +4u -1w together with a robot in transit on its start cells 0..3u" in traverse.message
 
 
 @pytest.mark.parametrize("packs", [("paper",), ("paper", "bridge")])

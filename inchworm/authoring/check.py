@@ -75,13 +75,14 @@ class _Need:
     local: str  # where the spec says it, in the mover's local frame
 
 
-NAMES = {"pose": ("the mover on 0..3u", ""), "transit": ("a robot in transit at", "robots in transit at"),
+NAMES = {"pose": ("a robot in transit on its start cells 0..3u", ""),
+         "transit": ("a robot in transit at", "robots in transit at"),
          "supported": ("a supported connector at", "supported connectors at"),
          "occupied": ("a connector at", "connectors at")}
 
 
 def _phrase(needs: list[_Need]) -> str:
-    """Needs as a message says them: "the mover on 0..3u and supported connectors at +1u -1w, +2u -1w"."""
+    """Needs as a message says them: "... on its start cells 0..3u and supported connectors at +1u -1w, +2u -1w"."""
     parts = []
     for kind, (one, many) in NAMES.items():
         places = [n.local for n in needs if n.kind == kind]
