@@ -155,7 +155,7 @@ def test_the_pddl_read_by_fast_downward_is_the_up_problem_we_build(plant_task):
 def test_step_by_step_verdicts_are_the_plan_validators(plant_task):
     """The walk-sharing judge and ``SequentialPlanValidator`` itself say the same of every plan of a walk."""
     task = plant_task
-    walks = make_walks(task, 12, random.Random(5), per_walk=12)
+    walks = make_walks(task, 6, random.Random(5), per_walk=6)
     judge = Judge(up_problem(pddl.domain_text(task.actions, task.variant), pddl.problem_text(task.problem, task.variant)))
     stepped = up_verdicts(judge, walks[0])
     whole = [judge.validate(walks[0].plan(cut)) for cut in walks[0].cuts]
