@@ -10,6 +10,7 @@ step by step as that validator does, so that plans sharing a prefix share its st
 
 from __future__ import annotations
 
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,38 @@ class UpVerdict:
 
     failed_step: int | None
     reason: str = ""
+
+
+def _closing(text: str, start: int) -> int:
+    """The index just past the parenthesis that closes the one at ``start`` (``;`` comments skipped)."""
+    depth, index = 0, start
+    while index < len(text):
+        char = text[index]
+        if char == ";":
+            index = text.find("\n", index)
+            if index < 0:
+                break
+        elif char == "(":
+            depth += 1
+        elif char == ")":
+            depth -= 1
+            if depth == 0:
+                return index + 1
+        index += 1
+    raise ValueError("unbalanced parentheses in the PDDL domain")
+
+
+def only_actions(domain_text: str, used: set[str]) -> str:
+    """The domain text without the ``(:action ...)`` blocks of actions not in ``used`` (the rest as it is)."""
+    kept, index = [], 0
+    for match in re.finditer(r"\(:action\s+([^\s()]+)", domain_text):
+        if match.start() < index:
+            continue
+        end = _closing(domain_text, match.start())
+        if match.group(1).lower() not in used:
+            kept.append(domain_text[index:match.start()])
+            index = end
+    return "".join(kept) + domain_text[index:]
 
 
 def _fd_task(domain_text: str, problem_text: str):
@@ -52,15 +85,16 @@ def _condition(node, scope: dict[str, Any], fluents: dict, manager):
 def up_problem(domain_text: str, problem_text: str, used: set[str] | None = None):
     """The PDDL text as a unified-planning problem (Fast Downward's parser reads it).
 
-    ``used``: keep only these actions. A plan's verdict depends only on the actions it
-    uses (a fluent only the others change is then static, and stays at its initial value
-    in every state of such a plan); unified-planning's set-up time grows with the actions.
+    ``used``: keep only these actions (their blocks are cut from the text before it is
+    parsed). A plan's verdict depends only on the actions it uses (a fluent only the others
+    change is then static, and stays at its initial value in every state of such a plan);
+    parsing and unified-planning's set-up time grow with the actions.
     """
     from fast_downward.translate import pddl
     from unified_planning.model import Fluent, InstantaneousAction, Object, Problem
     from unified_planning.shortcuts import BoolType, UserType, get_environment
 
-    task = _fd_task(domain_text, problem_text)
+    task = _fd_task(domain_text if used is None else only_actions(domain_text, used), problem_text)
     environment = get_environment()
     environment.credits_stream = None
     manager = environment.expression_manager
@@ -78,8 +112,6 @@ def up_problem(domain_text: str, problem_text: str, used: set[str] | None = None
     things = {o.name: Object(o.name, kinds[o.type_name], environment) for o in task.objects}
     result.add_objects(things.values())
     for parsed in task.actions:
-        if used is not None and parsed.name not in used:
-            continue
         action = InstantaneousAction(parsed.name, None, environment,
                                      **{p.name.lstrip("?"): kinds[p.type_name] for p in parsed.parameters})
         scope = dict(things) | {p.name: action.parameter(p.name.lstrip("?")) for p in parsed.parameters}
