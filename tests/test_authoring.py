@@ -7,8 +7,8 @@ import shutil
 import time
 
 import pytest
-
 from conftest import ROOT
+
 from inchworm.authoring.check import check
 from inchworm.authoring.pack_test import make_walks, our_verdicts, run_variant, up_verdicts
 from inchworm.authoring.room import room_for_tests
@@ -69,9 +69,9 @@ def test_check_finds_the_dead_and_the_redundant_action_with_the_reason(lint_pack
     assert result.returncode == ExitCode.BAD_INPUT, result.stderr
     lines = result.stdout.splitlines()
     errors = [line for line in lines if ": error: " in line]
-    assert errors == [f"{lint_pack}/leap.yaml:1:7: error: action 'leap' can never be applied, not even in the default "
-                      "room: no action of the packs ever puts a supported connector at +5u +2w where the action fits "
-                      "(frame px)"]
+    dead = (f"{lint_pack}/leap.yaml:1:7: error: action 'leap' can never be applied, not even in the default room: "
+            "no action of the packs ever puts a supported connector at +5u +2w where the action fits (frame px)")
+    assert errors == [dead]
     redundant = [line for line in lines if ": warning: " in line]
     assert len(redundant) == 1 and redundant[0].startswith(f"{lint_pack}/walk_back.yaml:1:7: warning: action "
                                                            "'walk_back' is redundant: each of its 12 frames behaves "

@@ -105,7 +105,7 @@ def compare_with_translator(problem: Problem, specs, variant: Variant, states, w
     return seen
 
 
-def _near_misses(actions, variant: Variant, grounding: Grounding, state: State) -> list[str]:
+def near_misses(actions, variant: Variant, grounding: Grounding, state: State) -> list[str]:
     """Ground actions for a robot present in ``state`` that the simulator refuses there: one precondition away, often."""
     by_schema: dict = {}
     for action in actions:
@@ -122,7 +122,7 @@ def _near_misses(actions, variant: Variant, grounding: Grounding, state: State) 
     return misses
 
 
-def _any_ground(actions, variant: Variant, grounding: Grounding, problem: Problem, rng: random.Random) -> str | None:
+def any_ground_label(actions, variant: Variant, grounding: Grounding, problem: Problem, rng: random.Random) -> str | None:
     """Any ground action of the variant, named with a random robot or count."""
     schema = rng.choice(grounding.schemas)
     origins = grounding.origins[grounding.schemas.index(schema)]

@@ -14,9 +14,9 @@ import threading
 import time
 from dataclasses import dataclass
 
-from inchworm.authoring.differential import _any_ground, _near_misses, grounded, random_walk
+from inchworm.authoring.differential import any_ground_label, grounded, near_misses, random_walk
 from inchworm.authoring.fdr_equal import FdrComparison, StateSpaceTooLarge, compare_fdr
-from inchworm.authoring.room import describe, small_room, room_for_tests
+from inchworm.authoring.room import describe, room_for_tests, small_room
 from inchworm.authoring.up_verdicts import Judge, UpVerdict, up_problem
 from inchworm.compiler import pddl
 from inchworm.compiler.variants import VARIANTS, lifted_actions
@@ -45,10 +45,10 @@ def _extra(task: Task, labels: tuple[str, ...], states: list[State], taken: int,
     if draw < 0.4:
         return None
     if draw < 0.7:
-        misses = _near_misses(actions, task.variant, grounding, states[taken])
+        misses = near_misses(actions, task.variant, grounding, states[taken])
         return rng.choice(misses) if misses else None
     if draw < 0.8:
-        return _any_ground(actions, task.variant, grounding, task.problem, rng)
+        return any_ground_label(actions, task.variant, grounding, task.problem, rng)
     if draw < 0.9:
         return labels[taken - 1] if taken else None
     return rng.choice(labels[taken + 1:]) if taken + 1 < len(labels) else None

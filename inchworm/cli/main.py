@@ -258,22 +258,20 @@ def build_parser() -> argparse.ArgumentParser:
     drawing.add_argument("--actions", nargs="+", default=list(DEFAULT_PACKS), metavar="PACK")
     _add_limit(drawing)
     drawing.set_defaults(run=cmd_draw)
-    checking = actions_commands.add_parser("check", help="lint packs: dead and redundant actions, inverses, "
-                                                         "ground operators (docs/authoring.md)")
-    checking.add_argument("packs", nargs="+", metavar="PACK")
-    checking.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help="default: the default room")
-    _add_limit(checking)
-    checking.set_defaults(run=cmd_check)
-    testing = actions_commands.add_parser("test", help="random plans judged by the simulator and unified-planning; "
-                                                       "the direct FDR against the translator's")
-    testing.add_argument("packs", nargs="+", metavar="PACK")
-    testing.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help="default: the test room")
+    for name, room, run, what in (
+            ("check", "default room", cmd_check, "lint packs: dead and redundant actions, inverses, ground operators"),
+            ("test", "test room", cmd_test, "random plans judged by the simulator and unified-planning; "
+                                            "the direct FDR against the translator's")):
+        authoring = actions_commands.add_parser(name, help=what + " (docs/authoring.md)")
+        authoring.add_argument("packs", nargs="+", metavar="PACK")
+        authoring.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help=f"default: the {room}")
+        _add_limit(authoring)
+        authoring.set_defaults(run=run)
+    testing = actions_commands.choices["test"]
     testing.add_argument("--plans", type=plan_count, default=200, metavar="N", help="per variant (default 200)")
     testing.add_argument("--seed", type=int, default=0, metavar="S")
     testing.add_argument("--full-validator", action="store_true",
                          help="run unified-planning's SequentialPlanValidator on every plan (slow)")
-    _add_limit(testing)
-    testing.set_defaults(run=cmd_test)
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)
