@@ -20,6 +20,7 @@ from inchworm.authoring.room import describe, room_for_tests, small_room
 from inchworm.authoring.up_verdicts import Judge, UpVerdict, up_problem
 from inchworm.compiler import pddl
 from inchworm.compiler.variants import VARIANTS, lifted_actions
+from inchworm.errors import one_line
 from inchworm.model.problem import Problem
 from inchworm.simulator import State, StepError, apply, goal_reached, initial_state, replay
 from inchworm.task import Task
@@ -193,7 +194,7 @@ class _Background(threading.Thread):
 
     def __init__(self, specs: tuple) -> None:
         super().__init__(daemon=True)
-        self.specs, self.result, self.error = specs, None, None
+        self.specs, self.result, self.error, self.failed = specs, None, None, False
 
     def run(self) -> None:
         try:
@@ -201,6 +202,8 @@ class _Background(threading.Thread):
             self.result = compare_fdr(small_room(), lifted_actions(self.specs, variant), variant)
         except StateSpaceTooLarge as error:
             self.error = f"not compared: the small room has {error}"
+        except Exception as error:  # the translator refused our PDDL: a failure of the pack's compiled task
+            self.error, self.failed = f"not compared: {one_line(str(error))}", True
 
 
 def fdr_line(room: Problem, comparison: FdrComparison) -> str:
@@ -221,17 +224,20 @@ def run(specs: tuple, problem: Problem | None, plans: int, seed: int, full_valid
     room = room_for_tests(specs) if problem is None else problem
     out(f"testing {len(specs)} actions {describe(room)}: {plans} random plans per variant (seed {seed})")
     agree = True
-    for offset, variant in enumerate(VARIANTS.values()):
-        task = Task(room, specs, variant, lifted_actions(specs, variant))
-        result = run_variant(task, plans, seed + offset, full_validator=full_validator)
-        out(result.line())
-        if result.parting is not None:
-            agree = False
-            for line in result.parting.lines():
-                out(line)
-    background.join()
+    try:
+        for offset, variant in enumerate(VARIANTS.values()):
+            task = Task(room, specs, variant, lifted_actions(specs, variant))
+            result = run_variant(task, plans, seed + offset, full_validator=full_validator)
+            out(result.line())
+            if result.parting is not None:
+                agree = False
+                for line in result.parting.lines():
+                    out(line)
+    finally:  # also on Ctrl-C or SIGTERM: the translator's temporaries go with it
+        background.join()
     if background.error is not None:
         out(f"fdr     {background.error}")
+        agree = agree and not background.failed
     else:
         out(fdr_line(small_room(), background.result))
         agree = agree and background.result.difference is None
