@@ -156,9 +156,11 @@ def test_step_by_step_verdicts_are_the_plan_validators(plant_task):
     """The walk-sharing judge and ``SequentialPlanValidator`` itself say the same of every plan of a walk."""
     task = plant_task
     walks = make_walks(task, 6, random.Random(5), per_walk=6)
-    judge = Judge(up_problem(pddl.domain_text(task.actions, task.variant), pddl.problem_text(task.problem, task.variant)))
-    stepped = up_verdicts(judge, walks[0])
-    whole = [judge.validate(walks[0].plan(cut)) for cut in walks[0].cuts]
+    texts = pddl.domain_text(task.actions, task.variant), pddl.problem_text(task.problem, task.variant)
+    judge = Judge(up_problem(*texts))
+    used = {label.strip("()").split()[0] for cut in walks[0].cuts for label in walks[0].plan(cut)}
+    stepped = up_verdicts(Judge(up_problem(*texts, used)), walks[0])  # only the plans' actions, as run_variant does
+    whole = [judge.validate(walks[0].plan(cut)) for cut in walks[0].cuts]  # the whole domain
     assert [v.failed_step for v in stepped] == [v.failed_step for v in whole]
     assert [v.failed_step for v in stepped] == [v.failed_step for v in our_verdicts(task, walks[0])]
     assert len({v.failed_step is None for v in whole}) == 2 or len({v.failed_step for v in whole}) > 2
