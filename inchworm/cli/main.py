@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+from inchworm.authoring.command import plan_count
 from inchworm.cli.schedule import cmd_schedule
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
@@ -147,6 +148,18 @@ def cmd_action_view(args: argparse.Namespace) -> int:
     return view_action(tuple(args.actions), args.name, args.html, args.png, args.frame, args.no_serve)
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    from inchworm.authoring.command import check_command
+
+    return check_command(args.packs, args.problem)
+
+
+def cmd_test(args: argparse.Namespace) -> int:
+    from inchworm.authoring.command import test_command
+
+    return test_command(args.packs, args.problem, args.plans, args.seed, args.full_validator)
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from inchworm.viewer.command import view
 
@@ -260,6 +273,20 @@ def build_parser() -> argparse.ArgumentParser:
     action_view.add_argument("--no-serve", action="store_true", help="do not start the live server")
     _add_limit(action_view)
     action_view.set_defaults(run=cmd_action_view)
+    for name, room, run, what in (
+            ("check", "default room", cmd_check, "lint packs: dead and redundant actions, inverses, ground operators"),
+            ("test", "test room", cmd_test, "random plans judged by the simulator and unified-planning; "
+                                            "the direct FDR against the translator's")):
+        authoring = actions_commands.add_parser(name, help=what + " (docs/authoring.md)")
+        authoring.add_argument("packs", nargs="+", metavar="PACK")
+        authoring.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help=f"default: the {room}")
+        _add_limit(authoring)
+        authoring.set_defaults(run=run)
+    testing = actions_commands.choices["test"]
+    testing.add_argument("--plans", type=plan_count, default=200, metavar="N", help="per variant (default 200)")
+    testing.add_argument("--seed", type=int, default=0, metavar="S")
+    testing.add_argument("--full-validator", action="store_true",
+                         help="run unified-planning's SequentialPlanValidator on every plan (slow)")
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)
