@@ -1,13 +1,22 @@
-"""Writing outputs atomically: a temporary file beside the target, then a rename.
+"""Writing outputs atomically (a temporary file beside the target, then a rename), and scratch directories.
 
-The temporary is named ``.NAME.PID.XXXXXXXX.inchworm-tmp``: hidden, never taken for the
-output, and removed by the next write of ``NAME`` once process PID is gone (a run killed
-by SIGKILL cannot clean up after itself).
+Everything temporary is named for the process that made it, so that what a run killed by SIGKILL
+leaves behind is recognised and removed by the next run, once process PID is gone:
+
+- an output's temporary is ``.NAME.PID.XXXXXXXX.inchworm-tmp`` beside it, hidden and never taken
+  for the output; the next atomic write into that directory removes the stale ones;
+- a scratch directory (the planners' work, a sweep job's, the viewer's) is
+  ``$TMPDIR/inchworm-KIND-PID-XXXXXXXX``; the command line removes the stale ones when it starts,
+  and so does the first scratch directory a process makes.
+
+Only this user's entries with these names are touched, never those of a process still running.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -17,6 +26,9 @@ from typing import IO
 from inchworm.errors import InputError, Position
 
 TEMPORARY_SUFFIX = ".inchworm-tmp"
+_TEMPORARY = re.compile(r"\..+\.(\d+)\.[a-z0-9_]{8}" + re.escape(TEMPORARY_SUFFIX))
+_SCRATCH = re.compile(r"inchworm-[a-z]+-(\d+)-[a-z0-9_]{8}")
+_swept = False
 
 
 def _umask() -> int:
@@ -35,23 +47,55 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def remove_stale_temporaries(path: Path) -> list[Path]:
-    """Delete the temporaries of ``path`` left by processes that no longer run; returns them."""
-    prefix = f".{path.name}."
-    removed: list[Path] = []
+def _stale(entry: os.DirEntry, pattern: re.Pattern[str], directory: bool) -> bool:
+    """Whether ``entry`` is named by ``pattern`` for a process that no longer runs, and is this user's."""
+    found = pattern.fullmatch(entry.name)
+    if found is None or int(found.group(1)) == os.getpid() or _alive(int(found.group(1))):
+        return False
     try:
-        entries = list(os.scandir(path.parent))
+        return entry.stat(follow_symlinks=False).st_uid == os.getuid() and entry.is_dir(follow_symlinks=False) == directory
     except OSError:
-        return removed
+        return False
+
+
+def _remove_stale(folder: Path, pattern: re.Pattern[str], directory: bool) -> list[Path]:
+    try:
+        entries = [e for e in os.scandir(folder) if _stale(e, pattern, directory)]
+    except OSError:
+        return []
     for entry in entries:
-        name = entry.name
-        if not (name.startswith(prefix) and name.endswith(TEMPORARY_SUFFIX)):
-            continue
-        pid = name[len(prefix):].split(".", 1)[0]
-        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+        if directory:
+            shutil.rmtree(entry.path, ignore_errors=True)
+        else:
             Path(entry.path).unlink(missing_ok=True)
-            removed.append(Path(entry.path))
-    return removed
+    return [Path(e.path) for e in entries]
+
+
+def remove_stale_temporaries(path: Path) -> list[Path]:
+    """Delete the outputs' temporaries beside ``path`` left by processes that no longer run; returns them."""
+    return _remove_stale(Path(path).parent, _TEMPORARY, directory=False)
+
+
+def remove_stale_scratch(folder: Path | str | None = None) -> list[Path]:
+    """Delete the scratch directories in ``folder`` (default: the temporary directory) of processes gone."""
+    global _swept
+    _swept = True
+    return _remove_stale(Path(folder or tempfile.gettempdir()), _SCRATCH, directory=True)
+
+
+def scratch_directory(kind: str) -> tempfile.TemporaryDirectory:
+    """A new ``$TMPDIR/inchworm-KIND-PID-XXXXXXXX`` (a context manager that removes it); ``kind`` is a-z."""
+    if not _swept:
+        remove_stale_scratch()
+    return tempfile.TemporaryDirectory(prefix=f"inchworm-{kind}-{os.getpid()}-")
+
+
+def exists(path: Path) -> bool:
+    """Whether ``path`` exists; a name the system cannot look up (one too long) names nothing."""
+    try:
+        return path.exists()
+    except OSError:
+        return False
 
 
 def output_problem(path: str | Path) -> str:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, fields, replace
 from inchworm.errors import InputError, Position, quote
 
 ENVIRONMENT = "INCHWORM_LIMITS"
+MAXIMA = {"number_digits": 3_000}  # 3,000 hexadecimal digits are 3,613 decimal ones, under the 4,300 Python converts
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,8 @@ def parse(settings: Sequence[str], where: str) -> dict[str, int]:
             value = math.nan
         if not (math.isfinite(value) and value >= 0 and value == int(value)):
             raise InputError(Position(where, 1, 1), f"limit {name} must be a whole number, not {quote(number)}")
+        if value > MAXIMA.get(name, math.inf):
+            raise InputError(Position(where, 1, 1), f"limit {name} can be at most {MAXIMA[name]:,}, not {quote(number)}")
         result[name] = int(value)
     return result
 
@@ -78,6 +81,9 @@ def active() -> Limits:
 @contextmanager
 def using(**overrides: int) -> Iterator[Limits]:
     """Run a block under the active limits with ``overrides`` (``using(grid_cells=8_000_000)``)."""
+    for name, value in overrides.items():
+        if value > MAXIMA.get(name, math.inf):
+            raise ValueError(f"limit {name} can be at most {MAXIMA[name]:,}, not {value}")
     token = _ACTIVE.set(replace(active(), **overrides))
     try:
         yield _ACTIVE.get()

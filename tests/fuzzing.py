@@ -220,3 +220,80 @@ options = st.sampled_from(["--time-limit", "--memory-limit", "--limit", "--varia
 def write(path: Path, content: str | bytes) -> Path:
     path.write_bytes(content if isinstance(content, bytes) else content.encode("utf-8", errors="surrogatepass"))
     return path
+
+
+# --- every scalar form in every field (issue 20): tests/scalar_forms.py makes the cases ---------------------------
+
+FORM_COMMANDS = {  # the command each kind of file goes through; PATH is the case's file
+    "problem": ["validate", "PATH", "EMPTY"],  # the whole problem is read; exit 4: valid, no plan reaches its goal
+    "pack": ["actions", "list", "--actions", "paper", "PATH"],
+    "schedule": ["validate", "REACH6", "PATH"],
+}
+
+
+def first_scheduled_step() -> dict:
+    """The JSON of the first step of a short schedule on examples/reach6.yaml (the schedule template's action)."""
+    from differential import random_walk
+
+    from inchworm import load
+    from inchworm.simulator import initial_state
+    from inchworm.simulator.schedule import schedule_plan, to_json
+
+    task = load(Path(__file__).resolve().parent.parent / "examples" / "reach6.yaml")
+    walk = [step for step, _ in random_walk(task.problem, task.specs, initial_state(task.problem), 1, random.Random(20))]
+    schedule, _ = schedule_plan(task.problem, walk, task.variant.name, require_goal=False)
+    return to_json(schedule)["time_steps"][0]["actions"][0]
+
+
+def form_argv(kind: str, path: Path, work: Path) -> list[str]:
+    reach6 = Path(__file__).resolve().parent.parent / "examples" / "reach6.yaml"
+    empty = work / "empty-plan.txt"
+    if not empty.exists():
+        empty.write_text("")
+    replace = {"PATH": str(path), "EMPTY": str(empty), "REACH6": str(reach6)}
+    return [replace.get(a, a) for a in FORM_COMMANDS[kind]]
+
+
+def load_sweep_like_the_cli(path: Path) -> tuple[int, str]:
+    """What ``inchworm sweep PATH`` does before it starts Dask: read the sweep file (exit 0 or 2, stderr)."""
+    from inchworm.errors import InputError, one_line
+    from inchworm.sweep.spec import load_sweep
+
+    try:
+        load_sweep(path)
+    except InputError as error:
+        return 2, one_line(str(error)) + "\n"
+    return 0, ""
+
+
+def run_form_case(case, work: Path, bound: float = 60) -> tuple[int, str]:
+    """Write ``case`` into ``work`` and run it in-process; returns the exit code and stderr."""
+    path = write(work / ("schedule.json" if case.kind == "schedule" else f"{case.kind}.yaml"), case.text)
+    if case.kind == "sweep":
+        started = time.perf_counter()
+        with time_bound(bound):
+            try:
+                code, message = load_sweep_like_the_cli(path)
+            except Exception as error:  # the CLI's catch-all: an internal error
+                code, message = 70, f"internal error: {type(error).__name__}: {error}\n"
+        TALLY.add("forms:sweep", code, time.perf_counter() - started)
+        return code, message
+    return run_command(f"forms:{case.kind}", form_argv(case.kind, path, work), allowed=(0, 2, 4, 70), bound=bound)
+
+
+def form_verdict(case, code: int | str, message: str, path: Path) -> str:
+    """'ok', or what breaks the contract of tests/scalar_forms.py for this case and its outcome."""
+    lines = message.splitlines()
+    if code in (0, 4) and not case.form.refused:
+        return "ok"
+    if code != 2:
+        return "internal" if code in (70, "exception", "crash") else f"exit {code}"
+    if len(lines) != 1:
+        return "multi-line"
+    found = re.fullmatch(r"(.+):(\d+):(\d+): .+", lines[0])
+    if found is None or found.group(1) != str(path):
+        return "not at a position in the file"
+    line, column = int(found.group(2)), int(found.group(3))
+    if case.form.refused and (line, column) != (case.line, case.column):
+        return f"at {line}:{column}, not at the value's {case.line}:{case.column}"
+    return "ok" if 1 <= line <= case.text.count("\n") + 1 else "line out of the file"

@@ -149,3 +149,96 @@ def test_positions_inside_strings_point_at_the_character(value, style):
         where = node.position_of(index)
         found = lines[where.line - 1][where.column - 1]
         assert found == char or found == "\\", (text, index, where)
+
+
+# --- every YAML 1.1 scalar form (JSON's in schedules) in every field (issue 20) ------------------------------------
+
+@lru_cache(maxsize=1)
+def _form_templates() -> tuple:
+    from fuzzing import first_scheduled_step
+    from scalar_forms import TEMPLATES, schedule_template
+
+    return tuple(TEMPLATES + [schedule_template(first_scheduled_step())])
+
+
+@lru_cache(maxsize=1)
+def _form_cases() -> tuple:
+    from scalar_forms import cases
+
+    return tuple(cases(list(_form_templates())))
+
+
+@pytest.fixture(scope="module")
+def forms_dir(tmp_path_factory) -> Path:
+    work = tmp_path_factory.mktemp("forms")
+    for name in ("ridge.png", "pipe.stl"):  # the terrain template names them
+        (work / name).write_bytes((EXAMPLES / name).read_bytes())
+    return work
+
+
+def _check_forms(chosen, work: Path) -> None:
+    from fuzzing import form_verdict, run_form_case
+
+    broken = []
+    for case in chosen:
+        code, message = run_form_case(case, work)
+        path = work / ("schedule.json" if case.kind == "schedule" else f"{case.kind}.yaml")
+        verdict = form_verdict(case, code, message, path)
+        if verdict != "ok":
+            broken.append(f"{case.name}: {verdict}: {message[:200]!r}")
+    assert not broken, f"{len(broken)} of {len(chosen)}:\n" + "\n".join(broken[:20])
+
+
+def _check_forms_through_the_cli(chosen, work: Path) -> None:
+    """The real ``inchworm`` in a subprocess agrees with the in-process run, exit code and line alike."""
+    import subprocess
+    import sys
+
+    from fuzzing import form_argv, form_verdict, run_form_case
+
+    for case in chosen:
+        code, message = run_form_case(case, work)
+        path = work / ("schedule.json" if case.kind == "schedule" else f"{case.kind}.yaml")
+        argv = ["sweep", str(path), "-o", str(work / "sweep-out")] if case.kind == "sweep" else form_argv(
+            case.kind, path, work)
+        done = subprocess.run([sys.executable, "-m", "inchworm.cli.main", *argv], capture_output=True, text=True,
+                              timeout=120)
+        assert (done.returncode, done.stderr) == (code, message), case.name
+        assert form_verdict(case, done.returncode, done.stderr, path) == "ok", (case.name, done.stderr)
+
+
+def test_every_scalar_form_in_a_sample_of_fields(forms_dir):
+    from scalar_forms import sample
+
+    chosen = sample(list(_form_cases()), 15)
+    assert {c.kind for c in chosen} == {"problem", "pack", "sweep", "schedule"} and len(chosen) >= 60
+    _check_forms(chosen, forms_dir)
+    refused = [c for c in chosen if c.form.refused]
+    _check_forms_through_the_cli([refused[0], refused[len(refused) // 2], chosen[1]], forms_dir)
+
+
+@pytest.mark.slow
+def test_every_scalar_form_in_every_field_2000_inputs(forms_dir):
+    from scalar_forms import sample
+
+    chosen = sample(list(_form_cases()), 600)
+    assert len(chosen) >= 2000
+    _check_forms(chosen, forms_dir)
+    kinds = {kind: [c for c in chosen if c.kind == kind and (c.form.refused or kind != "sweep")]
+             for kind in ("problem", "pack", "sweep", "schedule")}
+    _check_forms_through_the_cli([cases[k * 37 % len(cases)] for cases in kinds.values() for k in range(3)], forms_dir)
+
+
+def test_the_forms_reach_every_field_and_the_templates_are_valid_files(forms_dir):
+    """Each template with its defaults is accepted, so that a refusal is the form's doing."""
+    from fuzzing import run_form_case
+    from scalar_forms import JSON_FORMS, YAML_FORMS, Case, Form, fill
+
+    all_cases = _form_cases()
+    assert len(all_cases) >= 2000 and len({(c.kind, c.field) for c in all_cases}) >= 50
+    assert len(YAML_FORMS) >= 120 and len(JSON_FORMS) >= 30
+    for template in _form_templates():
+        slot, value = next(iter(template.defaults.items()))
+        text, line, column = fill(template, slot, value)
+        code, message = run_form_case(Case(template.kind, slot, Form("default", value), text, line, column), forms_dir)
+        assert code in (0, 4), (template.kind, message)

@@ -17,7 +17,7 @@ from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm import limits
 from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
 from inchworm.errors import ExitCode, InchwormError, InputError, PlanRejected, Position, Terminated, one_line
-from inchworm.files import write_atomic
+from inchworm.files import remove_stale_scratch, write_atomic
 from inchworm.planner import DEFAULT_PLANNER, PLANNERS, SEARCHES
 from inchworm.task import Task, load
 
@@ -278,6 +278,7 @@ def _run(argv: list[str] | None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as done:  # --help
         return int(done.code or 0)
+    remove_stale_scratch()  # what runs killed by SIGKILL left in $TMPDIR (docs/cli.md, signals)
     with limits.using(**dict(getattr(args, "limit", []))):
         return int(args.run(args))
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 from inchworm.compiler import pddl
 from inchworm.compiler.fdr import write_fdr
 from inchworm.compiler.variants import LiftedAction, Variant
+from inchworm.files import scratch_directory
 from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import ground
 from inchworm.model.problem import Problem
@@ -55,7 +55,7 @@ def grounded_operators(problem: Problem, actions: tuple[LiftedAction, ...], vari
 
 
 def _fdr_summary(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> SasSummary:
-    with tempfile.TemporaryDirectory() as work:
+    with scratch_directory("stats") as work:
         path = Path(work) / "output.sas"
         with open(path, "w", encoding="utf-8") as handle:
             write_fdr(problem, actions, variant, handle)
@@ -89,7 +89,7 @@ def task_stats(problem: Problem, actions: tuple[LiftedAction, ...], variant: Var
         "fdr_facts": fdr.facts,
     })
     if translator:
-        with tempfile.TemporaryDirectory() as work:
+        with scratch_directory("stats") as work:
             domain = Path(work) / "domain.pddl"
             task = Path(work) / "problem.pddl"
             domain.write_text(pddl.domain_text(actions, variant))

@@ -14,6 +14,7 @@ from pathlib import Path
 from inchworm.dsl.source import load_yaml, mapping, sequence
 from inchworm.dsl.spec import ActionSpec, parse_spec
 from inchworm.errors import InputError, Position, quote
+from inchworm.files import exists
 
 DEFAULT_PACKS = ("paper",)
 PLUGIN_GROUP = "inchworm.packs"
@@ -60,7 +61,7 @@ def _plugin_path(entry: metadata.EntryPoint) -> Path:
 def _resolve(reference: str) -> tuple[Path, str]:
     """Where a pack's specs are, and where the pack comes from."""
     path = Path(reference)
-    if path.exists():
+    if exists(path):
         return path, "directory" if path.is_dir() else "file"
     if reference in builtin_packs():
         return Path(str(resources.files("inchworm.actions").joinpath(reference))), "built-in"

@@ -227,31 +227,57 @@ class _Composer:
 
     def scalar(self, event: yaml.ScalarEvent) -> Node:
         pos = _position(self.file, event.start_mark)
-        if event.style in ('"', "'"):
-            pos = Position(pos.file, pos.line, pos.column + 1)  # point inside the quotes
-        tag = event.tag
+        tag, value = event.tag, event.value
         style = event.style or None  # libyaml says '' for plain scalars, PyYAML None
-        if tag is None and style is None and _PLAIN_INT.fullmatch(event.value):
-            return Node(int(event.value), pos, _NO_KEYS)
+        if tag is None and style in ('"', "'"):
+            pos = Position(pos.file, pos.line, pos.column + 1)  # point inside the quotes
+        if tag is None and style is None and _PLAIN_INT.fullmatch(value):
+            return Node(int(value), pos, _NO_KEYS)
         if tag in (None, "!"):
-            tag = self.loader.resolve(yaml.ScalarNode, event.value, event.implicit)
+            tag = self.loader.resolve(yaml.ScalarNode, value, event.implicit)
             if tag not in _SCALAR_TAGS:
                 tag = _STR  # timestamps, merge keys and other YAML 1.1 types stay text
         elif tag not in _SCALAR_TAGS:
             raise InputError(pos, f"the YAML tag {_tag_name(tag)} is not supported (only !!str, !!int, "
                                   "!!float, !!bool and !!null)")
+        elif not _fits(tag, value):
+            raise InputError(pos, f"{quote(value)} is not a valid {_tag_name(tag)}{_TAG_FORMS_SAID[tag]}")
         if tag == _STR:
             span = Span(self.file, self.text, event.start_mark.index, event.end_mark.index, style)
-            return Node(event.value, pos, _NO_KEYS, span)
-        if tag == _INT:
-            digits = sum(c.isdigit() for c in event.value)
-            self.limits.check("number_digits", digits, pos, "the number of digits")
-        scalar = yaml.ScalarNode(tag, event.value, event.start_mark, event.end_mark, style)
+            return Node(value, pos, _NO_KEYS, span)
+        if tag == _INT or (tag == _FLOAT and ":" in value):  # sexagesimal floats are summed as integers
+            self.limits.check("number_digits", _digits(value), pos, "the number of digits")
+        scalar = yaml.ScalarNode(tag, value, event.start_mark, event.end_mark, style)
         try:
-            value = self.loader.construct_object(scalar, deep=True)
-        except (ValueError, TypeError, AttributeError, yaml.YAMLError):
-            raise InputError(pos, f"{quote(event.value)} is not a valid {_tag_name(tag)}") from None
-        return Node(value, pos, _NO_KEYS)
+            constructed = self.loader.construct_object(scalar, deep=True)
+        except OverflowError:
+            raise InputError(pos, f"{quote(value)} is too large for a number") from None
+        except (ValueError, TypeError, AttributeError, KeyError, IndexError, yaml.YAMLError):
+            raise InputError(pos, f"{quote(value)} is not a valid {_tag_name(tag)}") from None
+        return Node(constructed, pos, _NO_KEYS)
+
+
+_TAG_FORMS = {tag: regexp for resolvers in yaml.resolver.Resolver.yaml_implicit_resolvers.values()
+              for tag, regexp in resolvers if tag in _SCALAR_TAGS}  # what YAML 1.1 reads as each type
+_DECIMAL = re.compile("[-+]?(?:0|[1-9][0-9_]*)")  # also a !!float: `!!float 7` is 7.0
+_TAG_FORMS_SAID = {_STR: "", _INT: " (a whole number: 12, -3, 0x1F, 017, 0b101 or 1:30)",
+                   _FLOAT: " (a number: 1.5, 7, 6.8e+5, .inf or .nan)",
+                   _BOOL: " (true, false, yes, no, on or off)", _NULL: " (~, null or nothing)"}
+
+
+def _fits(tag: str, value: str) -> bool:
+    """Whether an explicitly tagged scalar is written in one of YAML 1.1's forms of its type."""
+    if tag == _STR:
+        return True
+    return bool(_TAG_FORMS[tag].fullmatch(value) or (tag == _FLOAT and _DECIMAL.fullmatch(value)))
+
+
+def _digits(literal: str) -> int:
+    """The digits of a YAML 1.1 integer as written, in its base (no sign, prefix, '_' or ':')."""
+    body = literal.lstrip("+-").replace("_", "").replace(":", "")
+    if body.startswith(("0x", "0b")):
+        return len(body) - 2
+    return len(body.split(".")[0])
 
 
 def _tag_name(tag: str) -> str:

@@ -20,6 +20,7 @@ import numpy as np
 from PIL import Image, UnidentifiedImageError
 
 from inchworm.dsl.source import Node, mapping, sequence
+from inchworm.errors import quote
 from inchworm.model.geometry import Cell
 
 if TYPE_CHECKING:
@@ -208,8 +209,12 @@ def _file(node: Node, what: str, formats: tuple[str, ...] = ()) -> tuple[Path, s
     path = Path(node.pos.file).parent / name
     if formats and path.suffix.lower() not in formats:
         raise node.fail(f"{what} '{name}' must be a {' or '.join(formats)} file")
-    if not path.is_file():
-        raise node.fail(f"cannot read {what} '{name}': no such file")
+    try:
+        found = path.is_file()
+    except OSError as error:  # a name too long for the file system
+        raise node.fail(f"cannot read {what} {quote(name)}: {error.strerror or error}") from None
+    if not found:
+        raise node.fail(f"cannot read {what} {quote(name)}: no such file")
     return path, name
 
 

@@ -14,7 +14,6 @@ import re
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, replace
@@ -22,6 +21,7 @@ from importlib import util
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from inchworm.files import scratch_directory
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError, PlannerError, Position, quote
 from inchworm.progress import Progress
 
@@ -266,7 +266,7 @@ def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | No
     if memory_limit_mb is not None:
         command += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
     command += config.arguments(inputs)
-    with tempfile.TemporaryDirectory(prefix="inchworm-fd-") as scratch:
+    with scratch_directory("fd") as scratch:
         work = Path(scratch)
         lines: list[str] = []
         start = time.monotonic()
@@ -315,7 +315,7 @@ def plan_task(task: Task, options: PlanOptions) -> Found:
     config = configuration(options.search, options.fd_alias, options.fd_search)
     progress = Progress(options.progress)
     try:
-        with tempfile.TemporaryDirectory(prefix="inchworm-plan-") as scratch:
+        with scratch_directory("plan") as scratch:
             workdir = options.workdir or Path(scratch)
             progress.show("writing PDDL")
             domain, problem = task.write_pddl(workdir)

@@ -7,10 +7,11 @@ import os
 import resource
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from inchworm.files import scratch_directory
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,7 @@ def _limit_memory(megabytes: int | None):
 def run_translator(domain: Path, problem: Path, time_limit: float | None = None,
                    memory_limit_mb: int | None = None, keep_sas: Path | None = None) -> TranslatorRun:
     """Translate PDDL to FDR with ``fast_downward.translate``; the child's own peak RSS is measured."""
-    with tempfile.TemporaryDirectory(prefix="inchworm-translate-") as work:
+    with scratch_directory("translate") as work:
         sas = Path(work) / "output.sas"
         command = [sys.executable, "-m", "fast_downward.translate", str(Path(domain).resolve()),
                    str(Path(problem).resolve()), "--sas-file", str(sas)]

@@ -20,7 +20,8 @@ from itertools import combinations
 from pathlib import Path
 from typing import Any, Protocol
 
-from inchworm.dsl.source import parse_yaml, read_text
+from inchworm.dsl.jsonfile import locate, parse_json
+from inchworm.dsl.source import read_text
 from inchworm.errors import InputError, Position
 from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
@@ -386,19 +387,6 @@ class ScheduleFile:
     data: dict
 
 
-def _locate(text: str, path: str, keys: Sequence[str | int]) -> Position:
-    """Where the value at ``keys`` lies in the JSON text (YAML's parser remembers positions)."""
-    node = parse_yaml(text, path)
-    for key in keys:
-        if isinstance(node.value, dict) and key in node.value:
-            node = node.value[key]
-        elif isinstance(node.value, list) and isinstance(key, int) and key < len(node.value):
-            node = node.value[key]
-        else:
-            break
-    return node.pos
-
-
 def read_schedule(path: Path | str, reader: StepReader, variant: str | None = None) -> ScheduleFile:
     """Read a schedule file's time steps into simulator steps; bad input raises ``InputError``.
 
@@ -406,15 +394,10 @@ def read_schedule(path: Path | str, reader: StepReader, variant: str | None = No
     """
     path = str(path)
     text = read_text(path, "schedule")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise InputError(Position(path, error.lineno, error.colno), f"malformed JSON: {error.msg}") from None
-    except RecursionError:
-        raise InputError(Position(path, 1, 1), "malformed schedule: lists and objects nested too deeply") from None
+    data = parse_json(text, path)
 
     def fail(keys: Sequence[str | int], message: str) -> InputError:
-        return InputError(_locate(text, path, keys), message)
+        return InputError(locate(text, path, keys), message)
 
     if not isinstance(data, dict) or not isinstance(data.get("time_steps"), list):
         raise fail([], "a schedule is a JSON object with a list 'time_steps' (see docs/schedules.md)")

@@ -13,11 +13,12 @@ import os
 import resource
 import signal
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from inchworm.files import scratch_directory
 
 if TYPE_CHECKING:
     from inchworm.task import Task
@@ -154,7 +155,7 @@ def main() -> None:
     signal.signal(signal.SIGTERM, _terminate)
     _die_with_parent()
     _limit_memory(job["memory_limit"])
-    with tempfile.TemporaryDirectory(prefix="inchworm-job-") as work:
+    with scratch_directory("job") as work:
         try:
             result = run(job, Path(work))
         except MemoryError:

@@ -13,6 +13,7 @@ from inchworm.compiler.variants import VARIANTS
 from inchworm.dsl.packs import load_actions
 from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
 from inchworm.errors import InputError, Position
+from inchworm.files import exists
 from inchworm.model.geometry import ROBOT_LENGTH
 
 GOAL_KINDS = ("reach-floor", "reach-3d", "structure")
@@ -134,7 +135,7 @@ def _cells(items: dict[str, Node], root: Node) -> tuple[tuple[int, int], ...]:
 def _resolve_pack(reference: str, base: Path) -> str:
     """A pack directory relative to the sweep file, when it exists there; otherwise the name as given."""
     candidate = base / reference
-    return str(candidate) if not Path(reference).is_absolute() and candidate.exists() else reference
+    return str(candidate) if not Path(reference).is_absolute() and exists(candidate) else reference
 
 
 def _packs(node: Node | None, base: Path) -> tuple[tuple[str, ...], ...]:
@@ -151,7 +152,7 @@ def _packs(node: Node | None, base: Path) -> tuple[tuple[str, ...], ...]:
             try:
                 load_actions((name,))
             except InputError as error:
-                if str(error.where).startswith(name + ":"):  # the pack itself is missing: say where it was named
+                if isinstance(error.where, Position) and error.where.file == name:  # the pack itself is missing
                     raise member.fail(error.message) from None
                 raise
             names.append(name)

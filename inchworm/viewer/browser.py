@@ -13,11 +13,11 @@ import os
 import select
 import shutil
 import subprocess
-import tempfile
 import time
 from typing import Any
 
 from inchworm.errors import InchwormError
+from inchworm.files import scratch_directory
 
 CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 FLAGS = (
@@ -48,7 +48,7 @@ class Browser:
 
     def __init__(self, width: int = 1280, height: int = 800, timeout: float = TIMEOUT) -> None:
         self.width, self.height, self.timeout = width, height, timeout
-        self.profile = tempfile.TemporaryDirectory(prefix="inchworm-chromium-")
+        self.profile = scratch_directory("chromium")
         command = [chromium(), *FLAGS, f"--user-data-dir={self.profile.name}",
                    f"--window-size={width},{height}", "--remote-debugging-pipe", "about:blank"]
         commands_r, commands_w = os.pipe()

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import signal
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from typing import TYPE_CHECKING
 
 from inchworm.errors import ExitCode, InputError, PlanRejected, Position
-from inchworm.files import write_atomic
+from inchworm.files import scratch_directory, write_atomic
 from inchworm.simulator import State, initial_state, replay
 from inchworm.simulator.schedule import (
     Schedule, build_schedule, is_schedule_file, read_schedule, time_step_states, validate_schedule,
@@ -48,7 +47,7 @@ def _write(path: Path, content: str | bytes) -> None:
 
 def screenshot(page: str, state: int | str = "end", size: tuple[int, int] = PNG_SIZE) -> bytes:
     """A PNG of the standalone ``page`` at ``state``, taken by headless Chromium."""
-    with tempfile.TemporaryDirectory(prefix="inchworm-view-") as scratch:
+    with scratch_directory("view") as scratch:
         file = Path(scratch) / "scene.html"
         file.write_text(page, encoding="utf-8")
         with Browser(*size) as browser:
