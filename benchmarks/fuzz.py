@@ -2,6 +2,11 @@
 
     python benchmarks/fuzz.py --examples 250 --baseline 7e3628d    # ~1,250 inputs, the code before issue 13
     python benchmarks/fuzz.py --examples 20                         # smoke run
+    python benchmarks/fuzz.py --forms --baseline 329b26d            # issue 20: every scalar form in every field
+
+``--forms`` runs instead every case of tests/scalar_forms.py (7,431: each YAML 1.1 scalar form, and
+JSON's in schedules, in each numeric and text field of problems, packs, sweep files and schedules)
+and writes benchmarks/results/fuzz_forms.csv.
 
 Inputs come from the strategies of tests/fuzzing.py (not derandomised: a new sample each run).
 Each runs in-process through ``inchworm.cli.main.main`` under a 30 s alarm; the baseline
@@ -130,7 +135,15 @@ RUNNER = textwrap.dedent('''
         signal.alarm(30)
         try:
             with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-                if case["kind"] == "expression":
+                if case["kind"] == "forms:sweep":  # what `inchworm sweep` reads before it starts Dask
+                    from inchworm.sweep.spec import load_sweep
+                    try:
+                        load_sweep(case["path"])
+                        code = 0
+                    except InputError as error:
+                        print(str(error), file=sys.stderr)
+                        code = 2
+                elif case["kind"] == "expression":
                     try:
                         parse(case["text"], case["rule"], Position("spec.yaml", 3, 15))
                         code = 0
@@ -247,13 +260,69 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def form_cases(work: Path) -> tuple[list[dict], list]:
+    """Every case of tests/scalar_forms.py written to a file, with its command line (as ``cases``)."""
+    import scalar_forms
+
+    folder = work / "forms"
+    folder.mkdir()
+    scalar_forms.write_terrain_files(folder)
+    all_cases = scalar_forms.cases(scalar_forms.TEMPLATES + [scalar_forms.schedule_template(
+        fuzzing.first_scheduled_step())])
+    made = []
+    for k, case in enumerate(all_cases):
+        path = fuzzing.write(folder / f"{case.kind}{k}.{'json' if case.kind == 'schedule' else 'yaml'}", case.text)
+        argv = [] if case.kind == "sweep" else fuzzing.form_argv(case.kind, path, folder)
+        made.append({"kind": f"forms:{case.kind}", "argv": argv, "path": str(path), "allowed": [0, 2, 4]})
+    return made, all_cases
+
+
+def form_rows(made: list[dict], all_cases: list, results: list[dict], version: str) -> list[dict]:
+    rows = []
+    for kind in ("problem", "pack", "sweep", "schedule"):
+        verdicts = [("hang" if r["code"] == "hang" else fuzzing.form_verdict(c, r["code"], r["stderr"], Path(m["path"])),
+                     r["code"]) for m, c, r in zip(made, all_cases, results) if c.kind == kind]
+        rows.append({"version": version, "kind": kind, "inputs": len(verdicts),
+                     "accepted": sum(code in (0, 4) for _, code in verdicts),
+                     "refused": sum(code == 2 for _, code in verdicts),
+                     "internal": sum(v == "internal" for v, _ in verdicts), "hangs": sum(v == "hang" for v, _ in verdicts),
+                     "off_position": sum(v.startswith("at ") for v, _ in verdicts),
+                     "other": sum(v not in ("ok", "internal", "hang") and not v.startswith("at ") for v, _ in verdicts)})
+    return rows
+
+
+def run_forms(args: argparse.Namespace) -> None:
+    with tempfile.TemporaryDirectory(prefix="inchworm-fuzz-") as scratch:
+        work = Path(scratch)
+        made, all_cases = form_cases(work)
+        started = time.perf_counter()
+        rows = form_rows(made, all_cases, run_all(made, ROOT, work), "current")
+        seconds = time.perf_counter() - started
+        if args.baseline:
+            base = work / "baseline"
+            archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.baseline], capture_output=True, check=True)
+            tarfile.open(fileobj=BytesIO(archive.stdout)).extractall(base)
+            rows = form_rows(made, all_cases, run_all(made, base, work), args.baseline) + rows
+    print(f"Machine: {describe()} (shared with other work).")
+    print(f"{len(made)} inputs (every scalar form in every field), {seconds:.0f} s on the current code\n")
+    print(table(rows))
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(args.out / "fuzz_forms.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--examples", type=int, default=250, help="inputs per kind")
     parser.add_argument("--baseline", default=None, metavar="COMMIT", help="also run the inputs on this commit")
     parser.add_argument("--agreement", type=int, default=200, help="random plans checked against unified-planning")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    parser.add_argument("--forms", action="store_true", help="every scalar form in every field instead (issue 20)")
     args = parser.parse_args()
+    if args.forms:
+        return run_forms(args)
     with tempfile.TemporaryDirectory(prefix="inchworm-fuzz-") as scratch:
         work = Path(scratch)
         made = cases(args.examples, work)

@@ -155,10 +155,10 @@ apertures:
   - {at: [0, 0, 1], axis: x}
 goal:
   robots:
-    - at: [2, 0, 0]
+    - at: [2, 2, 0]
       axis: «goal_axis»
   occupied:
-    - [«occupied_x», 0, 0]
+    - [«occupied_x», 3, 0]
 """
 TERRAIN = """grid: [13, 10, 7]
 robots: 8
@@ -232,12 +232,22 @@ SCHEDULE_DEFAULTS = {"format": '"inchworm-schedule/1"', "variant": '"caco"', "ti
 TEMPLATES = [
     Template("problem", PROBLEM, PROBLEM_DEFAULTS),
     Template("problem", GRID_LIST, {"grid_x": "6", "grid_y": "4", "grid_z": "4", "goal_axis": "x", "occupied_x": "2"}),
-    Template("problem", TERRAIN, {"heightmap": "ridge.png", "heightmap_scale": "0.02", "mesh": "pipe.stl",
-                                  "mesh_scale": "10", "offset_x": "0"}),
+    Template("problem", TERRAIN, {"heightmap": "ridge.png", "heightmap_scale": "0.02", "mesh": "box.stl",
+                                  "mesh_scale": "2", "offset_x": "0"}),
     Template("pack", PACK, PACK_DEFAULTS),
     Template("sweep", SWEEP, SWEEP_DEFAULTS),
     Template("sweep", SWEEP_CELLS, {"cell_grid": "6", "cell_robots": "3", "goal": "reach-floor"}),
 ]
+
+
+def write_terrain_files(folder: Path) -> None:
+    """The files the terrain template names, beside its problem: the example heightmap and a small box mesh."""
+    import trimesh
+
+    (folder / "ridge.png").write_bytes((EXAMPLES / "ridge.png").read_bytes())
+    box = trimesh.creation.box(extents=(1, 1, 1))
+    box.apply_translation((4, 4, 2))
+    box.export(folder / "box.stl")
 
 
 def schedule_template(first_step: dict) -> Template:

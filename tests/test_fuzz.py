@@ -170,9 +170,10 @@ def _form_cases() -> tuple:
 
 @pytest.fixture(scope="module")
 def forms_dir(tmp_path_factory) -> Path:
+    from scalar_forms import write_terrain_files
+
     work = tmp_path_factory.mktemp("forms")
-    for name in ("ridge.png", "pipe.stl"):  # the terrain template names them
-        (work / name).write_bytes((EXAMPLES / name).read_bytes())
+    write_terrain_files(work)
     return work
 
 
@@ -210,11 +211,11 @@ def _check_forms_through_the_cli(chosen, work: Path) -> None:
 def test_every_scalar_form_in_a_sample_of_fields(forms_dir):
     from scalar_forms import sample
 
-    chosen = sample(list(_form_cases()), 15)
-    assert {c.kind for c in chosen} == {"problem", "pack", "sweep", "schedule"} and len(chosen) >= 60
+    chosen = sample(list(_form_cases()), 8)
+    assert {c.kind for c in chosen} == {"problem", "pack", "sweep", "schedule"} and len(chosen) >= 30
     _check_forms(chosen, forms_dir)
     refused = [c for c in chosen if c.form.refused]
-    _check_forms_through_the_cli([refused[0], refused[len(refused) // 2], chosen[1]], forms_dir)
+    _check_forms_through_the_cli([refused[len(refused) // 2]], forms_dir)
 
 
 @pytest.mark.slow

@@ -376,9 +376,8 @@ def test_sigterm_and_sigkill_while_writing_fdr(tmp_path, problem_file):
     stale = temporaries()
     assert len(stale) == 1 and stale[0].name.endswith(TEMPORARY_SUFFIX), "only SIGKILL leaves one, marked as such"
     write_atomic(out / "other.txt", "x")
-    assert stale[0].exists(), "a write of another file leaves it"
+    assert not stale[0].exists(), "the next write into its directory removes it (its process is gone)"
     assert main(["compile", str(problem_file(GOOD)), "--format", "fdr", "-o", str(out)]) == ExitCode.OK
-    assert not stale[0].exists(), "the next write of output.sas removes it"
     assert sorted(p.name for p in out.iterdir()) == ["other.txt", "output.sas"]
 
 

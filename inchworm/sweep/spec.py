@@ -6,6 +6,7 @@ See ``docs/sweeps.md`` for the schema.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -191,8 +192,8 @@ def _goals(node: Node | None) -> tuple[GoalGenerator, ...]:
 def _limits(node: Node) -> Limits:
     items = mapping(node, required=("time", "memory"), what="limits")
     seconds = items["time"].value
-    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or seconds <= 0:
-        raise items["time"].fail(f"the time limit must be a positive number of seconds, not {seconds!r}")
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not 0 < seconds < math.inf:
+        raise items["time"].fail(f"the time limit must be a positive, finite number of seconds, not {seconds!r}")
     return Limits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=MIN_MEMORY_MB))
 
 
