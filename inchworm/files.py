@@ -26,8 +26,9 @@ from typing import IO
 from inchworm.errors import InputError, Position
 
 TEMPORARY_SUFFIX = ".inchworm-tmp"
-_TEMPORARY = re.compile(r"\..+\.(\d+)\.[a-z0-9_]{8}" + re.escape(TEMPORARY_SUFFIX))
-_SCRATCH = re.compile(r"inchworm-[a-z]+-(\d+)-[a-z0-9_]{8}")
+_PID = r"([1-9][0-9]{0,9})"  # a process id (Linux's are under 2**22)
+_TEMPORARY = re.compile(r"\..+\." + _PID + r"\.[a-z0-9_]{8}" + re.escape(TEMPORARY_SUFFIX))
+_SCRATCH = re.compile(r"inchworm-[a-z]+-" + _PID + r"-[a-z0-9_]{8}")
 _swept = False
 
 
@@ -42,7 +43,7 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except PermissionError:  # another user's process
+    except (PermissionError, OverflowError):  # another user's process; no such id here: leave it be
         return True
     return True
 
@@ -53,7 +54,8 @@ def _stale(entry: os.DirEntry, pattern: re.Pattern[str], directory: bool) -> boo
     if found is None or int(found.group(1)) == os.getpid() or _alive(int(found.group(1))):
         return False
     try:
-        return entry.stat(follow_symlinks=False).st_uid == os.getuid() and entry.is_dir(follow_symlinks=False) == directory
+        ours = entry.stat(follow_symlinks=False).st_uid == os.getuid()
+        return ours and entry.is_dir(follow_symlinks=False) == directory
     except OSError:
         return False
 

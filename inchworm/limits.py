@@ -59,7 +59,8 @@ def parse(settings: Sequence[str], where: str) -> dict[str, int]:
         if not (math.isfinite(value) and value >= 0 and value == int(value)):
             raise InputError(Position(where, 1, 1), f"limit {name} must be a whole number, not {quote(number)}")
         if value > MAXIMA.get(name, math.inf):
-            raise InputError(Position(where, 1, 1), f"limit {name} can be at most {MAXIMA[name]:,}, not {quote(number)}")
+            raise InputError(Position(where, 1, 1),
+                             f"limit {name} can be at most {MAXIMA[name]:,}, not {quote(number)}")
         result[name] = int(value)
     return result
 

@@ -1,7 +1,8 @@
 """Hypothesis strategies for hostile inputs and the contract every command keeps on them.
 
 Shared by tests/test_fuzz.py (small, derandomised, in the suite) and benchmarks/fuzz.py (large,
-random, once). Commands run in-process through ``inchworm.cli.main.main``.
+random, once). Commands run in-process through ``inchworm.cli.main.main``; the cases of
+tests/scalar_forms.py run through ``run_form_case`` and are judged by ``form_verdict``.
 """
 
 from __future__ import annotations

@@ -3,6 +3,10 @@ internal error, a hang or a multi-line message, and ``validate`` agrees with uni
 
 Derandomised and bounded: 1,070 inputs in well under a minute; ``benchmarks/fuzz.py`` runs the large
 random fuzz against the code before issue 13.
+
+Issue 20: every YAML 1.1 scalar form (JSON's in schedules) in every numeric and text field of problems,
+packs, sweep files and schedules (tests/scalar_forms.py): a spread of 34 unmarked, 2,265 marked slow,
+all 7,431 in ``benchmarks/fuzz.py --forms``.
 """
 
 from __future__ import annotations
@@ -243,3 +247,59 @@ def test_the_forms_reach_every_field_and_the_templates_are_valid_files(forms_dir
         text, line, column = fill(template, slot, value)
         code, message = run_form_case(Case(template.kind, slot, Form("default", value), text, line, column), forms_dir)
         assert code in (0, 4), (template.kind, message)
+
+
+@pytest.mark.parametrize("written, value", [
+    ("0x10", 16), ("-0x1F", -31), ("010", 8), ("0b101", 5), ("1:30", 90), ("1_000", 1000), ("+5", 5), ("0o17", "0o17"),
+    ("1e3", "1e3"), ("!!float 7", 7.0), ("!!int '7'", 7), ("!!str 7", "7"), ("!!bool off", False), ("!!null ''", None),
+    ("2001-12-14", "2001-12-14"), ("1:30.5", 90.5), ("0." + "1" * 10_000, 0.1111111111111111),
+])
+def test_what_each_scalar_form_reads_as(written, value):
+    from inchworm.dsl.source import parse_yaml
+
+    assert parse_yaml(f"a: {written}\n", "f.yaml").value["a"].value == value
+
+
+@pytest.mark.parametrize("written, message", [
+    ("!!bool maybe", "f.yaml:1:4: 'maybe' is not a valid !!bool (true, false, yes, no, on or off)"),
+    ("!!null foo", "f.yaml:1:4: 'foo' is not a valid !!null"), ("!!int 0o17", "f.yaml:1:4: '0o17' is not a valid !!int"),
+    ("!!int '1:60'", "f.yaml:1:4: '1:60' is not a valid !!int"), ("!!int _", "f.yaml:1:4: '_' is not a valid !!int"),
+    ("!!float ''", "f.yaml:1:4: '' is not a valid !!float"), ("!!binary aGk=", "f.yaml:1:4: the YAML tag !!binary"),
+    ("0x" + "f" * 31, "f.yaml:1:4: the number of digits is 31, over the limit of 30"),
+    ("1" + ":59" * 5000, "f.yaml:1:4: the number of digits is 10,001"),
+    ("1" + ":30" * 5000 + ".5", "f.yaml:1:4: the number of digits is 10,001"),
+])
+def test_forms_that_do_not_fit_are_refused_at_the_value(written, message):
+    from inchworm.dsl.source import parse_yaml
+
+    with pytest.raises(InputError) as refused:
+        parse_yaml(f"a: {written}\n", "f.yaml")
+    assert str(refused.value).startswith(message)
+
+
+def test_number_digits_stays_within_what_python_converts():
+    from inchworm import limits
+
+    with pytest.raises(InputError, match="limit number_digits can be at most 3,000"):
+        limits.parse(["number_digits=3001"], "--limit")
+    with pytest.raises(ValueError, match="at most 3,000"):
+        with limits.using(number_digits=5000):
+            pass
+    with limits.using(number_digits=3000):
+        from inchworm.dsl.source import parse_yaml
+
+        assert parse_yaml("a: 0x" + "f" * 3000, "f.yaml").value["a"].value.bit_length() == 12_000
+
+
+@pytest.mark.parametrize("text, where, message", [
+    ('{"a": "NaN", "b": NaN}', "s.json:1:19", "NaN is not a JSON value"),
+    ('{"a": [1,\n -Infinity]}', "s.json:2:2", "-Infinity is not a JSON value"),
+    ('{"a": 1' + "0" * 40 + "}", "s.json:1:7", "the number of digits is 41, over the limit of 30"),
+    ('{"a": "9999", "b": -' + "9" * 10_000 + "}", "s.json:1:20", "the number of digits is 10,000"),
+])
+def test_json_forms_that_json_has_not_are_refused_at_the_token(text, where, message):
+    from inchworm.dsl.jsonfile import parse_json
+
+    with pytest.raises(InputError) as refused:
+        parse_json(text, "s.json")
+    assert str(refused.value).startswith(f"{where}: {message}")

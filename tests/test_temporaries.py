@@ -103,6 +103,7 @@ def test_only_stale_temporaries_of_this_user_with_our_names_are_removed(tmp_path
         f".plan.txt.{dead}.abcd_123.inchworm-tmp": False, f".output.sas.{dead}.zzzzzzzz.inchworm-tmp": False,
         f".plan.txt.{os.getpid()}.abcdefgh.inchworm-tmp": True,  # this process is writing it
         f".plan.txt.{dead}.abcdefgh.tmp": True, f"plan.{dead}.txt": True, "plan.txt": True,
+        f".plan.txt.{'9' * 30}.abcdefgh.inchworm-tmp": True, f".plan.txt.{'9' * 10}.abcdefgh.inchworm-tmp": True,
     }
     for name in names:
         (tmp_path / name).write_text("x")
