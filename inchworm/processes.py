@@ -51,7 +51,7 @@ def alive(pid: int) -> bool:
             os.kill(pid, 0)
         except ProcessLookupError:
             return False
-        except PermissionError:
+        except (PermissionError, OverflowError):  # another user's process, or no such id here: leave it be
             return True
         return True
     info = process_info(pid)
