@@ -238,7 +238,8 @@ def first_scheduled_step() -> dict:
 
     from inchworm import load
     from inchworm.simulator import initial_state
-    from inchworm.simulator.schedule import schedule_plan, to_json
+    from inchworm.simulator.schedule import schedule_plan
+    from inchworm.simulator.schedule_file import to_json
 
     task = load(Path(__file__).resolve().parent.parent / "examples" / "reach6.yaml")
     walk = [step for step, _ in random_walk(task.problem, task.specs, initial_state(task.problem), 1, random.Random(20))]

@@ -17,10 +17,8 @@ import inchworm
 from inchworm.compiler.variants import VARIANTS
 from inchworm.errors import ExitCode
 from inchworm.simulator import apply, initial_state, replay
-from inchworm.simulator.schedule import (
-    OUTSIDE, build_schedule, conflict, dumps, footprint, from_json, read_schedule, schedule_plan, to_csv,
-    validate_schedule,
-)
+from inchworm.simulator.schedule import OUTSIDE, build_schedule, conflict, footprint, schedule_plan
+from inchworm.simulator.schedule_file import dumps, from_json, read_schedule, to_csv, validate_schedule
 from inchworm.viewer.browser import Browser
 
 REACH10 = EXAMPLES / "reach10.yaml"

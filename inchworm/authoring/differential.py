@@ -18,8 +18,8 @@ from inchworm.compiler.naming import Signature, namings, variant_steps
 from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
 from inchworm.model.grounding import Grounding, ground
 from inchworm.model.problem import Problem
-from inchworm.simulator import State, Step, apply, robot_names
-from inchworm.simulator.lattice import local_failure
+from inchworm.model.state import State, Step, local_failure, robot_names
+from inchworm.simulator import apply
 
 
 class Disagreement(AssertionError):

@@ -75,7 +75,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from inchworm.simulator.schedule import is_schedule_file
+    from inchworm.simulator.schedule_file import is_schedule_file
 
     task = load_task(args)
     if is_schedule_file(args.plan):

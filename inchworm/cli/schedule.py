@@ -8,7 +8,8 @@ from pathlib import Path
 
 from inchworm.errors import ExitCode, PlanRejected
 from inchworm.files import write_atomic
-from inchworm.simulator.schedule import Schedule, dumps, read_schedule, to_csv, validate_schedule
+from inchworm.simulator.schedule import Schedule
+from inchworm.simulator.schedule_file import dumps, read_schedule, to_csv, validate_schedule
 from inchworm.task import Task, load
 
 

@@ -167,5 +167,8 @@ def goal_reached(problem: Problem, state: State) -> bool:
 
 
 def physical_key(state: State) -> tuple[frozenset, int]:
-    """What a state is physically, whatever the robots' names: the cells of structure and of transit robots, and how many wait."""
+    """What a state is physically, whatever the robots' names.
+
+    The cells of structure and of transit robots, and how many robots wait outside.
+    """
     return (frozenset((frozenset(r.cells), r.structure) for r in state.robots), len(state.outside))

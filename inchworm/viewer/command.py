@@ -13,9 +13,8 @@ from typing import TYPE_CHECKING
 from inchworm.errors import ExitCode, InputError, PlanRejected, Position
 from inchworm.files import scratch_directory, write_atomic
 from inchworm.simulator import State, initial_state, replay
-from inchworm.simulator.schedule import (
-    Schedule, build_schedule, is_schedule_file, read_schedule, time_step_states, validate_schedule,
-)
+from inchworm.simulator.schedule import Schedule, build_schedule, time_step_states
+from inchworm.simulator.schedule_file import is_schedule_file, read_schedule, validate_schedule
 from inchworm.viewer.browser import Browser, chromium
 
 if TYPE_CHECKING:
