@@ -75,9 +75,14 @@ class PlannerError(InchwormError):
 
 
 class NoPlanError(InchwormError):
-    """The planner proved the task unsolvable or exhausted its search space."""
+    """The planner proved the task unsolvable or exhausted its search space; ``proof=False`` when only an
+    incomplete search came up empty (the task may still have a plan another planner finds)."""
 
     exit_code = ExitCode.NO_PLAN
+
+    def __init__(self, message: str, proof: bool = True) -> None:
+        self.proof = proof
+        super().__init__(message)
 
 
 class LimitError(InchwormError):

@@ -114,7 +114,7 @@ class Task:
             write_fdr(self.problem, self.actions, self.variant, handle)
         return path
 
-    def plan(self, planner: str = DEFAULT_PLANNER, search: str = "lama", via: str = "pddl",
+    def plan(self, planner: str = DEFAULT_PLANNER, search: str = "lama", via: str = "fdr",
              time_limit: float | None = None, memory_limit: int | None = None,
              options: PlanOptions | None = None, **more) -> PlanResult:
         """Find a plan and replay it in the simulator; raises NoPlanError, LimitError or PlanRejected.

@@ -1,6 +1,6 @@
 """The assembly planner: plans every validator accepts, in every variant; a pack it has never
 seen; as complete as breadth-first search over the full task on small tasks, except in the
-documented class (a robot that must wait in transit), where ``auto`` hands over to Fast Downward."""
+documented class (a robot that must wait in transit), where ``auto`` answers with Fast Downward's plan."""
 
 from __future__ import annotations
 
@@ -201,7 +201,7 @@ def test_the_class_it_cannot_handle(tmp_path, cli):
     assert not (tmp_path / "a" / "plan.txt").exists()
     auto = cli("plan", problem, "--actions", pack, "--planner", "auto", "--search", "astar-blind", "-o", tmp_path / "b")
     assert auto.returncode == ExitCode.OK, auto.stderr
-    assert "after the assembly planner found none" in auto.stdout
+    assert "(auto, " in auto.stdout and "the assembly planner: assembly: no plan that delivers" in auto.stdout
     assert len((tmp_path / "b" / "plan.txt").read_text().splitlines()) == 7
 
 

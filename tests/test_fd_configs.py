@@ -43,7 +43,7 @@ def test_every_search_finds_a_plan_the_simulator_accepts(search, plans, reach6):
     result = plans[search]
     assert result.length >= 1
     assert reach6.validate(result).ok
-    assert result.detail.startswith(f"{search} via pddl")
+    assert result.detail.startswith(f"{search} via fdr")  # the default: our direct FDR
 
 
 def test_optimal_searches_agree_and_anytime_is_no_longer_than_lama(plans):
@@ -71,13 +71,13 @@ def test_lmcut_plans_a_conjunctive_goal(write_file):
 def test_fd_alias_and_search_are_passed_as_they_are(flag, value, label, cli, tmp_path):
     result = cli("plan", REACH6, "--planner", "fd", flag, value, "-o", tmp_path / "out")
     assert result.returncode == ExitCode.OK, result.stderr
-    assert f"found by {label} via pddl" in result.stdout
+    assert f"found by {label} via fdr" in result.stdout
     assert (tmp_path / "out" / "plan.txt").read_text().count("\n") >= 1
 
 
 def test_a_portfolio_gets_the_time_limit_to_share_out(reach6):
     result = reach6.plan(planner="fd", fd_alias="seq-sat-fdss-2023", time_limit=60)
-    assert result.detail.startswith("--fd-alias seq-sat-fdss-2023 via pddl") and reach6.validate(result).ok
+    assert result.detail.startswith("--fd-alias seq-sat-fdss-2023 via fdr") and reach6.validate(result).ok
 
 
 @pytest.mark.parametrize("flag, value, where, fragment", [

@@ -32,7 +32,7 @@ def test_plan_examples(example, search, cli, tmp_path):
     assert result.returncode == ExitCode.OK, result.stderr
     assert "accepted by the simulator" in result.stdout
     outdir = tmp_path / "out"
-    assert sorted(p.name for p in outdir.iterdir()) == ["domain.pddl", "plan.txt", "problem.pddl"]
+    assert sorted(p.name for p in outdir.iterdir()) == ["domain.pddl", "output.sas", "plan.txt", "problem.pddl"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"], "no stray output.sas or sas_plan"
     assert up_validate(outdir) == ValidationResultStatus.VALID
     validated = cli("validate", EXAMPLES / f"{example}.yaml", outdir / "plan.txt")

@@ -35,6 +35,7 @@ grid: [6]
 robots: [6, 300]
 variants: [caco, ncanco]
 searches: [lama]
+via: [pddl]
 instances: 1
 limits: {time: 15, memory: 3000}
 """

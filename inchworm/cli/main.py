@@ -187,8 +187,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(plan)
     plan.add_argument("--planner", choices=sorted(PLANNERS), default=DEFAULT_PLANNER,
                       help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
-                           "auto: assembly, then fd in the remaining time")
-    plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")
+                           "auto: both at once, the shorter plan")
+    plan.add_argument("--via", choices=("pddl", "fdr"), default="fdr",
+                      help="what Fast Downward reads: our direct FDR (default) or the PDDL, through its translator")
     plan.add_argument("--search", choices=tuple(SEARCHES), default="lama",
                       help="a Fast Downward configuration (see docs/cli.md); default lama")
     given = plan.add_mutually_exclusive_group()

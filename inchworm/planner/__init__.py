@@ -1,20 +1,19 @@
 """Planners behind one interface: a task and options in, simulator steps out.
 
 ``PLANNERS`` is the registry that ``--planner`` reads: ``fd`` (Fast Downward on the full
-task), ``assembly`` (build order and robot paths, docs/assembly.md) and ``auto`` (the
-assembly planner, then Fast Downward in the remaining time), the default.
+task), ``assembly`` (build order and robot paths, docs/assembly.md) and ``auto`` (both at
+once, the shorter plan: ``portfolio.py``), the default.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from inchworm.errors import InputError, LimitError, NoPlanError, Position
+from inchworm.errors import InputError, Position
 from inchworm.planner.fast_downward import SEARCHES, PlannerResult, configuration, driver_path, run_planner
 
 if TYPE_CHECKING:
@@ -31,7 +30,7 @@ class PlanOptions:
 
     planner: str = DEFAULT_PLANNER
     search: str = "lama"
-    via: str = "pddl"  # what Fast Downward reads: the PDDL (translator) or our direct FDR
+    via: str = "fdr"  # what Fast Downward reads: our direct FDR, or the PDDL (through its translator)
     time_limit: float | None = None
     memory_limit: int | None = None  # MB
     workdir: Path | None = None  # where the planner's input files go (a temporary directory when None)
@@ -73,26 +72,11 @@ def _assembly(task: Task, options: PlanOptions) -> Found:
     return plan_assembly(task, options)
 
 
-AUTO_SHARE = 0.5  # of the time limit, for the assembly planner before Fast Downward takes over
-AUTO_ALONE = 60.0  # seconds for the assembly planner under auto when there is no time limit
-
-
 def _auto(task: Task, options: PlanOptions) -> Found:
-    """The assembly planner first; Fast Downward on the full task in the remaining time when it fails."""
-    start = time.monotonic()
-    left = options.remaining()
-    share = AUTO_ALONE if left is None else left * AUTO_SHARE
-    try:
-        return _assembly(task, replace(options, time_limit=share, started=start))
-    except (NoPlanError, LimitError) as failure:
-        if options.progress:
-            print(f"auto: {failure}; Fast Downward takes over", file=sys.stderr, flush=True)
-        rest = None if left is None else left - (time.monotonic() - start)
-        if rest is not None and rest <= 0:
-            raise
-        found = _fd(task, replace(options, time_limit=rest, started=time.monotonic()))
-        return replace(found, detail=f"{found.detail}, after the assembly planner found none "
-                                     f"in {time.monotonic() - start:.1f} s")
+    """Both planners at once, the shorter plan (inchworm/planner/portfolio.py)."""
+    from inchworm.planner.portfolio import plan_portfolio
+
+    return plan_portfolio(task, options)
 
 
 PLANNERS: dict[str, Planner] = {"auto": _auto, "assembly": _assembly, "fd": _fd}

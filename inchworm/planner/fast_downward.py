@@ -308,6 +308,12 @@ def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | No
     raise PlannerError(f"Fast Downward failed with exit code {code}: {tail}", ExitCode.INTERNAL)
 
 
+def proves_unsolvable(config: Configuration, code: int) -> bool:
+    """Whether an exit without a plan proves that none exists: Fast Downward proved it (10, 11), or one of
+    our own configurations, all complete searches, ran out of states (12); not a bounded search (13)."""
+    return code in (10, 11) or (code == 12 and config in SEARCHES.values())
+
+
 def plan_task(task: Task, options: PlanOptions) -> Found:
     """Fast Downward on the full task: PDDL through its translator, or our direct FDR."""
     from inchworm.planner import Found
@@ -326,7 +332,8 @@ def plan_task(task: Task, options: PlanOptions) -> Found:
             result = run_planner(inputs, time_limit=options.remaining(), memory_limit_mb=options.memory_limit,
                                  config=config, progress=progress)
             if result.plan is None:
-                raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)")
+                raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)",
+                                  proof=proves_unsolvable(config, result.exit_code))
             raw = Path(scratch) / "sas_plan"
             raw.write_text("\n".join(result.plan) + "\n")
             steps = task.reader().read(raw)

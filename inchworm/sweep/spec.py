@@ -208,7 +208,7 @@ def parse_sweep(root: Node, source: Path) -> Sweep:
         variants=_choices(items.get("variants"), "variant", tuple(VARIANTS), ["caco"]),
         planners=_choices(items.get("planners"), "planner", tuple(PLANNERS), ["fd"]),
         searches=_choices(items.get("searches"), "search", tuple(SEARCHES), ["lama"]),
-        vias=_choices(items.get("via"), "via", VIAS, ["pddl"]),
+        vias=_choices(items.get("via"), "via", VIAS, ["fdr"]),
         packs=_packs(items.get("packs"), source.parent),
         goals=_goals(items.get("goal")),
         instances=integer(items["instances"], "instances", minimum=1),

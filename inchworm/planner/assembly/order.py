@@ -428,7 +428,7 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
                            lambda b: not b.missing and _done(problem, b), clock)
     if found is None:
         raise NoPlanError(f"assembly: no plan that delivers one robot at a time ({clock.explored} structures "
-                          "explored); try --planner fd")
+                          "explored); try --planner fd", proof=False)
     found = shorter(problem, moves, goals, root, found, clock) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
 

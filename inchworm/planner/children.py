@@ -1,0 +1,170 @@
+"""Planners in forked child processes: start one, pause and resume it, measure and stop it with its family.
+
+A child's *family* is the child and every process group its own children lead: Fast Downward's
+driver runs in a session of its own (``fast_downward.run_planner``), so stopping the child alone
+would leave the search running. Linux ``/proc`` tells the family; a child also dies with its
+parent (``PR_SET_PDEATHSIG``), so a supervisor killed by SIGKILL leaves no planner behind.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, Pipe
+from pathlib import Path
+from typing import Any, NoReturn
+
+from inchworm.errors import Terminated
+from inchworm.planner.fast_downward import GRACE, group_running
+
+PR_SET_PDEATHSIG = 1
+STOP_SECONDS = GRACE + 1.0  # SIGTERM to SIGKILL: Fast Downward's runner stops its own group within GRACE
+
+
+@dataclass
+class Child:
+    """A forked child that reports one value on ``reader``; ``groups`` are the process groups it started."""
+
+    pid: int
+    reader: Connection
+    since: float  # when it was started or last resumed
+    paused: bool = False
+    groups: set[int] = field(default_factory=set)
+    reaped: bool = False
+
+
+def _terminate(signum: int, frame: object) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not interrupt the cleanup
+    raise Terminated()
+
+
+def _die_with_parent(parent: int) -> None:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):  # not Linux: the supervisor's cleanup is the only guard
+        return
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        raise Terminated()
+
+
+def start(work: Callable[[], Any]) -> Child:
+    """Fork a child that runs ``work()`` and sends its value back. The child ignores SIGINT (the
+    supervisor decides when planners stop) and turns SIGTERM into ``Terminated``, so that ``finally``
+    blocks, Fast Downward's runner among them, clean up."""
+    reader, writer = Pipe(duplex=False)
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:
+        reader.close()
+        _run_child(work, writer, parent)
+    writer.close()
+    return Child(pid, reader, time.monotonic())
+
+
+def _run_child(work: Callable[[], Any], writer: Connection, parent: int) -> NoReturn:
+    code = 0
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, _terminate)
+        _die_with_parent(parent)
+        writer.send(work())
+    except BaseException:  # Terminated, or the supervisor gone: nothing to report to anyone
+        code = 1
+    finally:
+        os._exit(code)  # never unwind into the parent's stack that the fork copied
+
+
+def _processes() -> list[tuple[int, int, int]]:
+    """(pid, parent pid, process group) of every live process (zombies left out)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            state, parent, group = stat.read_text().rsplit(")", 1)[1].split()[:3]
+        except (OSError, IndexError, ValueError):
+            continue
+        if state != "Z":
+            found.append((int(stat.parent.name), int(parent), int(group)))
+    return found
+
+
+def family(child: Child) -> list[int]:
+    """The child's pid and the pids of the process groups its children lead; updates ``child.groups``."""
+    table = _processes()
+    mine = os.getpgrp()
+    child.groups |= {group for pid, parent, group in table if parent == child.pid and group != mine}
+    return [child.pid] + [pid for pid, _, group in table if group in child.groups and pid != child.pid]
+
+
+def _signal(pid: int, number: int, group: bool = False) -> None:
+    try:
+        (os.killpg if group else os.kill)(pid, number)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def pause(child: Child) -> None:
+    """SIGSTOP the child, then its groups (stopped first, it cannot start one after the look)."""
+    _signal(child.pid, signal.SIGSTOP)
+    family(child)
+    for group in child.groups:
+        _signal(group, signal.SIGSTOP, group=True)
+    child.paused = True
+
+
+def resume(child: Child) -> None:
+    for group in child.groups:
+        _signal(group, signal.SIGCONT, group=True)
+    _signal(child.pid, signal.SIGCONT)
+    child.paused = False
+    child.since = time.monotonic()
+
+
+def megabytes(child: Child) -> float:
+    """The family's memory: proportional set size (pages shared with the supervisor count by share)."""
+    total = 0.0
+    for pid in family(child):
+        try:
+            rollup = Path(f"/proc/{pid}/smaps_rollup").read_text()
+        except OSError:
+            continue
+        for line in rollup.splitlines():
+            if line.startswith("Pss:"):
+                total += int(line.split()[1]) / 1024
+                break
+    return total
+
+
+def _exited(child: Child, block: bool = False) -> bool:
+    if child.reaped:
+        return True
+    try:
+        pid, _ = os.waitpid(child.pid, 0 if block else os.WNOHANG)
+    except ChildProcessError:
+        pid = child.pid
+    child.reaped = pid == child.pid
+    return child.reaped
+
+
+def stop(child: Child, grace: float = STOP_SECONDS) -> None:
+    """SIGCONT, SIGTERM, then after ``grace`` seconds SIGKILL for the child and its groups; reaps it."""
+    family(child)
+    resume(child)
+    _signal(child.pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while not _exited(child) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    if not child.reaped:
+        _signal(child.pid, signal.SIGKILL)
+        _exited(child, block=True)
+    for group in child.groups:  # normally gone already: the child's runner stopped them
+        _signal(group, signal.SIGTERM, group=True)
+        deadline = time.monotonic() + GRACE
+        while group_running(group) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        _signal(group, signal.SIGKILL, group=True)
+    child.reader.close()

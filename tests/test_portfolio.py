@@ -1,0 +1,193 @@
+"""``auto``: the assembly planner and Fast Downward at once; it answers when either does, with the shorter plan,
+and leaves no process behind (after a plan, at the time limit, on SIGTERM and Ctrl-C, interleaved on one core)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import inchworm
+from conftest import ROOT, child_processes
+from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
+from inchworm.planner import portfolio
+from inchworm.planner.portfolio import Failure, failure
+from test_assembly import RELAY, RELAY_PROBLEM
+from test_planning import up_validate
+from test_robustness import _command_line, _descendants, _running, _start, _wait_for
+from unified_planning.engines.results import ValidationResultStatus
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from assembly_tasks import cube, reach, write  # noqa: E402
+
+pytestmark = pytest.mark.fd
+
+FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
+HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
+FAR_CUBE = cube(14, 4)  # the assembly planner in about 2 s; Fast Downward finds none in 60 s
+
+
+def _load(bench, tmp_path: Path) -> inchworm.Task:
+    return inchworm.load(write(bench, tmp_path), bench.actions)
+
+
+def _relay(tmp_path: Path) -> tuple[Path, Path]:
+    """A task only Fast Downward solves: the placement grips a second robot waiting in transit."""
+    pack = tmp_path / "relay"
+    pack.mkdir()
+    (pack / "brace.yaml").write_text(RELAY)
+    for name in ("insert", "traverse"):
+        (pack / f"{name}.yaml").write_text((ROOT / "inchworm" / "actions" / "paper" / f"{name}.yaml").read_text())
+    problem = tmp_path / "relay.yaml"
+    problem.write_text(RELAY_PROBLEM)
+    return problem, pack
+
+
+def _no_children() -> bool:
+    return _wait_for(lambda: not child_processes(os.getpid()), 5)
+
+
+def test_only_fast_downward_solves_it(tmp_path):
+    problem, pack = _relay(tmp_path)
+    task = inchworm.load(problem, (str(pack),))
+    with pytest.raises(NoPlanError) as alone:
+        task.plan(planner="assembly")
+    assert not alone.value.proof, "the assembly planner's search is incomplete: its 'no plan' proves nothing"
+    result = task.plan(time_limit=60)
+    assert result.planner == "fd" and "no plan that delivers one robot at a time" in result.detail
+    assert task.validate(result).ok
+    assert _no_children()
+
+
+@pytest.mark.slow
+def test_only_the_assembly_planner_solves_it_fast(tmp_path, cli):
+    problem = write(FAR_CUBE, tmp_path)
+    result = cli("plan", problem, "--actions", *FAR_CUBE.actions, "--time-limit", "120", "-o", tmp_path / "out")
+    assert result.returncode == ExitCode.OK, result.stderr
+    assert "found by the assembly planner" in result.stdout and "Fast Downward was stopped after" in result.stdout
+    assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
+
+
+@pytest.mark.parametrize("bench, taken", [(FLOOR, "assembly"), (HIGH, "fd")])
+def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monkeypatch):
+    task = _load(bench, tmp_path)
+    alone = {p: task.plan(planner=p, time_limit=60).length for p in ("assembly", "fd")}
+    assert alone[taken] < alone[({"assembly", "fd"} - {taken}).pop()], alone
+    monkeypatch.setattr(portfolio, "WAIT_MIN_SECONDS", 60.0)  # on a loaded machine too, wait for both
+    result = task.plan(time_limit=90)
+    assert result.planner == taken and result.length == min(alone.values())
+    other = max(alone.values())
+    assert f"found {other} steps in" in result.detail
+    assert task.validate(result).ok
+    assert _no_children()
+
+
+def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path):
+    """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching."""
+    task = _load(cube(40, 25), tmp_path)
+    start = time.monotonic()
+    with pytest.raises(LimitError, match="the assembly planner: .*; Fast Downward: "):
+        task.plan(time_limit=2)
+    assert time.monotonic() - start < 2 + portfolio.COLLECT_SECONDS + 2
+    assert _no_children()
+
+
+def test_a_proof_of_no_plan_answers_no_plan(write_file):
+    task = inchworm.load(write_file("walled.yaml", """
+        grid: 6
+        robots: 4
+        apertures: [{at: [0, 0, 1], axis: x}]
+        obstacles: [{box: {min: [4, 0, 0], max: [4, 5, 5]}}]
+        goal: {reach: [5, 3, 0]}
+    """))
+    with pytest.raises(NoPlanError, match=r"exhausted .*\(Fast Downward, under auto\)") as raised:
+        task.plan(time_limit=60)
+    assert raised.value.proof
+    assert _no_children()
+
+
+def test_the_rules_for_two_failures():
+    unproven = Failure("no plan", "assembly: no plan that delivers one robot at a time")
+    proof = Failure("no plan", "no plan: the search space was exhausted (0.1 s)", proof=True)
+    limit = Failure("limit", "the memory limit of 100 MB was reached")
+    assert isinstance(failure([("assembly", unproven), ("fd", proof)]), NoPlanError)
+    assert failure([("assembly", limit), ("fd", proof)]).proof
+    assert isinstance(failure([("assembly", unproven), ("fd", None)]), LimitError)
+    assert isinstance(failure([("assembly", unproven), ("fd", limit)]), LimitError)
+    refused = failure([("assembly", unproven), ("fd", Failure("error", "Fast Downward failed", exit_code=70))])
+    assert isinstance(refused, PlannerError) and refused.exit_code == ExitCode.INTERNAL
+    neither = failure([("assembly", unproven), ("fd", Failure("no plan", "no plan: bounded search"))])
+    assert isinstance(neither, NoPlanError) and not neither.proof
+
+
+BUSY = cube(20, 10, "cells")  # Fast Downward searches after about 2 s of FDR; the assembly planner takes 12 s
+
+
+def _planners(pid: int) -> tuple[set[int], bool]:
+    """The CLI's descendants, and whether Fast Downward's search process is among them."""
+    found = _descendants(pid)
+    return found, any(_command_line(p).split(" ")[0].endswith("downward") for p in found)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number, code", [(signal.SIGTERM, ExitCode.TERMINATED), (signal.SIGINT, ExitCode.INTERRUPTED)])
+def test_a_signal_stops_both_planners(number, code, tmp_path):
+    process, scratch = _start(["plan", write(BUSY, tmp_path), "--actions", *BUSY.actions,
+                               "--time-limit", "600", "-o", tmp_path / "out"], tmp_path)
+    assert _wait_for(lambda: _planners(process.pid)[1], 300), process.communicate()
+    planners = _descendants(process.pid)
+    assert len(planners) >= 4, [_command_line(p) for p in planners]  # two children, the driver, the search
+    process.send_signal(number)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == code, err
+    assert _wait_for(lambda: not any(_running(p) for p in planners), 10), [_command_line(p) for p in planners]
+    assert list(scratch.iterdir()) == []
+    assert not (tmp_path / "out" / "plan.txt").exists()
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "gone"
+
+
+@pytest.mark.slow
+def test_on_one_core_they_take_turns(tmp_path):
+    """Pinned to one core, each planner is stopped (state T) while the other has its turn."""
+    command = ["taskset", "-c", "0", sys.executable, "-m", "inchworm.cli.main", "plan", write(BUSY, tmp_path),
+               "--actions", *BUSY.actions, "--time-limit", "600", "-o", tmp_path / "out"]
+    process = subprocess.Popen(list(map(str, command)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: _planners(process.pid)[1], 300), process.communicate()
+        kids = child_processes(process.pid)
+        assert len(kids) == 2, kids
+        seen = set()
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and len(seen) < 2:
+            states = tuple(_state(k) for k in kids)
+            if "T" in states:
+                seen.add(states.index("T"))
+            time.sleep(0.05)
+        assert seen == {0, 1}, "each planner waits its turn in its turn"
+        planners = _descendants(process.pid)
+    finally:
+        process.send_signal(signal.SIGTERM)
+        process.communicate(timeout=60)
+    assert process.returncode == ExitCode.TERMINATED
+    assert _wait_for(lambda: not any(_running(p) for p in planners), 10), [_command_line(p) for p in planners]
+
+
+def test_a_plan_found_interleaved_is_accepted(tmp_path):
+    problem = write(FLOOR, tmp_path)
+    result = subprocess.run(["taskset", "-c", "0", sys.executable, "-m", "inchworm.cli.main", "plan", str(problem),
+                             "--actions", *FLOOR.actions, "--time-limit", "60", "-o", str(tmp_path / "out")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == ExitCode.OK, result.stderr
+    assert "(auto, interleaved on one core; " in result.stdout
+    assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
