@@ -29,6 +29,7 @@ from machine import describe  # noqa: E402
 
 RESULTS = HERE / "results"
 RUNS = {  # name: (planner, search)
+    "auto": ("auto", "lama"),  # both at once, the shorter plan (benchmarks/portfolio.py)
     "assembly": ("assembly", "lama"),
     "fd-lama": ("fd", "lama"),
     "fd-astar-hmax": ("fd", "astar-hmax"),
@@ -129,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         problem, planner, search, limit, *actions = args.one
         print(json.dumps(run_one(problem, actions, planner, search, float(limit))))
         return 0
-    runs = args.runs or (list(RUNS) if args.set == "small" else ["assembly", "fd-lama"])
+    runs = args.runs or (["assembly", "fd-lama", "fd-astar-hmax"] if args.set == "small" else ["assembly", "fd-lama"])
     tasks = task_set(args.set)
     directory = RESULTS / f"assembly-{args.set}"
     rows = []

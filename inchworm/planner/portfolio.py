@@ -234,7 +234,8 @@ def _other(run: Run, taken: int) -> str:
         steps = len(run.plan.labels)
         return f"{name} found {steps} steps{' too' if steps == taken else ''} in {run.seconds:.1f} s"
     if isinstance(run.answer, Failure):
-        return f"{name}: {run.answer.message}"
+        message = run.answer.message
+        return message if message.startswith(name) else f"{name}: {message}"
     return f"{name} was stopped after {run.seconds:.1f} s without a plan"
 
 
