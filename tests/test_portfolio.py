@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import inchworm
-from conftest import ROOT, child_processes
+from conftest import EXAMPLES, ROOT, child_processes
 from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
 from inchworm.planner import portfolio
 from inchworm.planner.portfolio import Failure, failure
@@ -29,7 +29,6 @@ pytestmark = pytest.mark.fd
 
 FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
 HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
-FAR_CUBE = cube(14, 4)  # the assembly planner in about 2 s; Fast Downward finds none in 60 s
 
 
 def _load(bench, tmp_path: Path) -> inchworm.Task:
@@ -66,8 +65,9 @@ def test_only_fast_downward_solves_it(tmp_path):
 
 @pytest.mark.slow
 def test_only_the_assembly_planner_solves_it_fast(tmp_path, cli):
-    problem = write(FAR_CUBE, tmp_path)
-    result = cli("plan", problem, "--actions", *FAR_CUBE.actions, "--time-limit", "120", "-o", tmp_path / "out")
+    """The cube of examples/: the assembly planner in about a second, LAMA in 12 s, past the wait."""
+    result = cli("plan", EXAMPLES / "cube.yaml", "--actions", "paper", "bridge", "--time-limit", "120",
+                 "-o", tmp_path / "out")
     assert result.returncode == ExitCode.OK, result.stderr
     assert "found by the assembly planner" in result.stdout and "Fast Downward was stopped after" in result.stdout
     assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
@@ -191,3 +191,21 @@ def test_a_plan_found_interleaved_is_accepted(tmp_path):
     assert result.returncode == ExitCode.OK, result.stderr
     assert "(auto, interleaved on one core; " in result.stdout
     assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
+
+
+def test_one_progress_line_for_both(tmp_path):
+    from test_fd_configs import _on_a_terminal
+
+    code, out, shown = _on_a_terminal(tmp_path, "--planner", "auto")
+    assert code == ExitCode.OK, out + shown
+    assert "inchworm: auto (side by side), " in shown and "the assembly planner: " in shown
+    assert shown.endswith("\r\x1b[K") and "inchworm:" not in out
+
+
+def test_the_memory_limit_bounds_the_assembly_planner_too(cli, tmp_path):
+    """The command's interpreter, numpy loaded, holds more than 120 MB of address space: under that limit the
+    assembly planner's child cannot map the arrays of the cube's grounding, and says so."""
+    result = cli("plan", EXAMPLES / "cube.yaml", "--actions", "paper", "bridge", "--memory-limit", "120",
+                 "--time-limit", "4", "-o", tmp_path / "out")
+    assert result.returncode == ExitCode.LIMIT, result.stdout + result.stderr
+    assert "the assembly planner: the memory limit of 120 MB was reached; Fast Downward" in result.stderr

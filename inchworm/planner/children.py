@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import pickle
 import signal
 import time
 from collections.abc import Callable
@@ -52,8 +53,9 @@ def _die_with_parent(parent: int) -> None:
         raise Terminated()
 
 
-def start(work: Callable[[], Any]) -> Child:
-    """Fork a child that runs ``work()`` and sends its value back. The child ignores SIGINT (the
+def start(work: Callable[[], Any], out_of_memory: Any = None) -> Child:
+    """Fork a child that runs ``work()`` and sends its value back, or ``out_of_memory`` when a MemoryError
+    escapes (even from the sending: it is pickled before the work starts). The child ignores SIGINT (the
     supervisor decides when planners stop) and turns SIGTERM into ``Terminated``, so that ``finally``
     blocks, Fast Downward's runner among them, clean up."""
     reader, writer = Pipe(duplex=False)
@@ -61,18 +63,21 @@ def start(work: Callable[[], Any]) -> Child:
     pid = os.fork()
     if pid == 0:
         reader.close()
-        _run_child(work, writer, parent)
+        _run_child(work, pickle.dumps(out_of_memory), writer, parent)
     writer.close()
     return Child(pid, reader, time.monotonic())
 
 
-def _run_child(work: Callable[[], Any], writer: Connection, parent: int) -> NoReturn:
+def _run_child(work: Callable[[], Any], out_of_memory: bytes, writer: Connection, parent: int) -> NoReturn:
     code = 0
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, _terminate)
         _die_with_parent(parent)
-        writer.send(work())
+        try:
+            writer.send(work())
+        except MemoryError:
+            writer.send_bytes(out_of_memory)
     except BaseException:  # Terminated, or the supervisor gone: nothing to report to anyone
         code = 1
     finally:
@@ -148,6 +153,18 @@ def _exited(child: Child, block: bool = False) -> bool:
         pid = child.pid
     child.reaped = pid == child.pid
     return child.reaped
+
+
+def ending(child: Child) -> str:
+    """How a child that closed its pipe ended: its exit status or signal (it is reaped)."""
+    try:
+        _, status = os.waitpid(child.pid, 0)
+    except ChildProcessError:
+        return "already reaped"
+    child.reaped = True
+    if os.WIFSIGNALED(status):
+        return f"killed by {signal.Signals(os.WTERMSIG(status)).name}"
+    return f"exit status {os.WEXITSTATUS(status)}"
 
 
 def stop(child: Child, grace: float = STOP_SECONDS) -> None:

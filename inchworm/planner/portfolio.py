@@ -93,10 +93,10 @@ def _plan_in_child(name: str, task: Task, options: PlanOptions) -> Answer | Fail
         resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
     try:
         found = (plan_assembly if name == "assembly" else plan_task)(task, options)
-    except MemoryError:
-        return Failure("limit", f"the memory limit of {options.memory_limit} MB was reached")
     except InchwormError as error:
         return Failure.of(error)
+    except MemoryError:  # the child sends the failure it was given for it
+        raise
     except Exception as error:  # a bug in one planner must not stop the other: reported like one
         return Failure("error", f"internal error: {type(error).__name__}: {error}")
     return Answer(tuple(s.label for s in found.steps), found.detail)
@@ -112,9 +112,11 @@ def plan_portfolio(task: Task, options: PlanOptions) -> Found:
     one_core = len(os.sched_getaffinity(0)) < 2
     runs: list[Run] = []
     progress = Progress(options.progress)
+    out_of_memory = Failure("limit", "out of memory" if options.memory_limit is None
+                            else f"the memory limit of {options.memory_limit} MB was reached")
     try:
         for name in ("assembly", "fd"):
-            runs.append(Run(name, children.start(lambda name=name: _plan_in_child(name, task, options))))
+            runs.append(Run(name, children.start(lambda name=name: _plan_in_child(name, task, options), out_of_memory)))
             if one_core and name == "fd":
                 children.pause(runs[-1].child)  # the assembly planner takes the first turn
         _supervise(runs, start, deadline, one_core, options.memory_limit, progress)
@@ -156,7 +158,7 @@ def _collect(runs: list[Run], start: float, until: float) -> None:
         try:
             run.answer = reader.recv()
         except (EOFError, OSError):
-            run.answer = Failure("error", "its process ended without a report")
+            run.answer = Failure("error", f"its process ended without a report ({children.ending(run.child)})")
         run.seconds = time.monotonic() - start
         alone = [r for r in runs if r.answer is None]
         if len(alone) == 1 and alone[0].child.paused:
