@@ -26,30 +26,17 @@ from machine import describe  # noqa: E402
 
 RUNS = ["auto", "assembly", "fd-lama"]
 RATIO = 1.25  # auto's plan against the shorter of the two planners' plans
-ROOT = HERE.parent
-BRACE = """\
-name: brace
-description: A rider with another robot right behind it steps forward and down, bracing on it.
-employable: [x, y]
-displacement: "+4u -1w"
-axis: "+u"
-supported: "0..3u -1w"
-occupied: "-1u"
-free: "4..7u"
-becomes: structure
-"""
+sys.path.insert(0, str(HERE.parent / "tests"))
+
+from relay_task import relay as relay_files  # noqa: E402
 
 
 def relay(directory: Path) -> BenchTask:
-    """Only Fast Downward solves it: the assembly planner delivers one robot at a time."""
-    pack = directory / "relay-pack"
-    pack.mkdir(parents=True, exist_ok=True)
-    (pack / "brace.yaml").write_text(BRACE)
-    for name in ("insert", "traverse"):
-        (pack / f"{name}.yaml").write_text((ROOT / "inchworm" / "actions" / "paper" / f"{name}.yaml").read_text())
-    problem = {"grid": [16, 3, 3], "robots": 3, "apertures": [{"at": [0, 1, 1], "axis": "x"}],
-               "structure": [{"at": [4, 1, 0], "axis": "x"}], "goal": {"robots": [{"at": [8, 1, 0], "axis": "x"}]}}
-    return BenchTask("relay-gs16", "two robots in transit", 16, problem, (str(pack),))
+    """Only Fast Downward solves it: the assembly planner delivers one robot at a time (tests/test_assembly.py)."""
+    import yaml
+
+    problem, pack = relay_files(directory)
+    return BenchTask("relay-gs16", "two robots in transit", 16, yaml.safe_load(problem.read_text()), (str(pack),))
 
 
 def task_set(directory: Path) -> list[BenchTask]:

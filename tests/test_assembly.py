@@ -13,10 +13,11 @@ import pytest
 import yaml
 
 import inchworm
-from conftest import EXAMPLES, ROOT
+from conftest import EXAMPLES
 from inchworm.compiler.variants import VARIANTS
 from inchworm.errors import ExitCode, InputError, NoPlanError
 from inchworm.model.geometry import Pose
+from relay_task import relay
 from test_parsers import VALIDATE
 from test_planning import up_validate
 from unified_planning.engines.results import ValidationResultStatus
@@ -164,36 +165,9 @@ def test_as_complete_as_breadth_first_search_on_small_tasks(tmp_path):
     assert solved >= 6, "the sample must hold solvable tasks"
 
 
-RELAY = """\
-name: brace
-description: A rider with another robot right behind it steps forward and down, bracing on it.
-employable: [x, y]
-displacement: "+4u -1w"
-axis: "+u"
-supported: "0..3u -1w"
-occupied: "-1u"
-free: "4..7u"
-becomes: structure
-"""
-RELAY_PROBLEM = """\
-grid: [16, 3, 3]
-robots: 3
-apertures: [{at: [0, 1, 1], axis: x}]
-structure: [{at: [4, 1, 0], axis: x}]
-goal:
-  robots: [{at: [8, 1, 0], axis: x}]
-"""
-
-
 def test_the_class_it_cannot_handle(tmp_path, cli):
     """A placement that grips a robot waiting in transit behind the rider: two robots in transit at once."""
-    pack = tmp_path / "relay"
-    pack.mkdir()
-    (pack / "brace.yaml").write_text(RELAY)
-    for name in ("insert", "traverse"):
-        (pack / f"{name}.yaml").write_text((ROOT / "inchworm" / "actions" / "paper" / f"{name}.yaml").read_text())
-    problem = tmp_path / "relay.yaml"
-    problem.write_text(RELAY_PROBLEM)
+    problem, pack = relay(tmp_path)
     alone = cli("plan", problem, "--actions", pack, "--planner", "assembly", "-o", tmp_path / "a")
     assert alone.returncode == ExitCode.NO_PLAN, alone.stdout + alone.stderr
     lines = alone.stderr.strip().splitlines()

@@ -17,7 +17,7 @@ from conftest import EXAMPLES, ROOT, child_processes
 from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
 from inchworm.planner import portfolio
 from inchworm.planner.portfolio import Failure, failure
-from test_assembly import RELAY, RELAY_PROBLEM
+from relay_task import relay
 from test_planning import up_validate
 from test_robustness import _command_line, _descendants, _running, _start, _wait_for
 from unified_planning.engines.results import ValidationResultStatus
@@ -35,24 +35,12 @@ def _load(bench, tmp_path: Path) -> inchworm.Task:
     return inchworm.load(write(bench, tmp_path), bench.actions)
 
 
-def _relay(tmp_path: Path) -> tuple[Path, Path]:
-    """A task only Fast Downward solves: the placement grips a second robot waiting in transit."""
-    pack = tmp_path / "relay"
-    pack.mkdir()
-    (pack / "brace.yaml").write_text(RELAY)
-    for name in ("insert", "traverse"):
-        (pack / f"{name}.yaml").write_text((ROOT / "inchworm" / "actions" / "paper" / f"{name}.yaml").read_text())
-    problem = tmp_path / "relay.yaml"
-    problem.write_text(RELAY_PROBLEM)
-    return problem, pack
-
-
 def _no_children() -> bool:
     return _wait_for(lambda: not child_processes(os.getpid()), 5)
 
 
 def test_only_fast_downward_solves_it(tmp_path):
-    problem, pack = _relay(tmp_path)
+    problem, pack = relay(tmp_path)  # only Fast Downward solves it: a placement grips a second robot in transit
     task = inchworm.load(problem, (str(pack),))
     with pytest.raises(NoPlanError) as alone:
         task.plan(planner="assembly")

@@ -122,6 +122,8 @@ def pause(child: Child) -> None:
 
 
 def resume(child: Child) -> None:
+    if child.reaped:
+        return
     for group in child.groups:
         _signal(group, signal.SIGCONT, group=True)
     _signal(child.pid, signal.SIGCONT)
@@ -168,13 +170,15 @@ def ending(child: Child) -> str:
 
 
 def stop(child: Child, grace: float = STOP_SECONDS) -> None:
-    """SIGCONT, SIGTERM, then after ``grace`` seconds SIGKILL for the child and its groups; reaps it."""
-    family(child)
-    resume(child)
-    _signal(child.pid, signal.SIGTERM)
-    deadline = time.monotonic() + grace
-    while not _exited(child) and time.monotonic() < deadline:
-        time.sleep(0.01)
+    """SIGCONT, SIGTERM, then after ``grace`` seconds SIGKILL for the child and its groups; reaps it.
+    A child already reaped is never signalled again (its pid may belong to another process by now)."""
+    if not child.reaped:
+        family(child)
+        resume(child)
+        _signal(child.pid, signal.SIGTERM)
+        deadline = time.monotonic() + grace
+        while not _exited(child) and time.monotonic() < deadline:
+            time.sleep(0.01)
     if not child.reaped:
         _signal(child.pid, signal.SIGKILL)
         _exited(child, block=True)

@@ -102,6 +102,12 @@ def _plan_in_child(name: str, task: Task, options: PlanOptions) -> Answer | Fail
     return Answer(tuple(s.label for s in found.steps), found.detail)
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity mask, as ``taskset`` sets it)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity else os.cpu_count() or 1
+
+
 def plan_portfolio(task: Task, options: PlanOptions) -> Found:
     """Both planners at once; the shorter plan, the proof of no plan, or the limit (see the module)."""
     start = time.monotonic()
@@ -109,7 +115,7 @@ def plan_portfolio(task: Task, options: PlanOptions) -> Found:
     if left is not None and left <= 0:
         raise LimitError("the time limit was reached before planning started")
     deadline = None if left is None else start + left
-    one_core = len(os.sched_getaffinity(0)) < 2
+    one_core = usable_cores() < 2
     runs: list[Run] = []
     progress = Progress(options.progress)
     out_of_memory = Failure("limit", "out of memory" if options.memory_limit is None
@@ -133,11 +139,13 @@ def plan_portfolio(task: Task, options: PlanOptions) -> Found:
 def _supervise(runs: list[Run], start: float, deadline: float | None, one_core: bool, memory_limit: int | None,
                progress: Progress) -> None:
     """Collect reports until both are in, a proof of no plan arrives, or the wait or the limit ends."""
-    while not all(r.answer for r in runs) and not _proven(runs):
+    while any(r.answer is None for r in runs) and not _proven(runs):
         until = _until(runs, start, deadline)
         now = time.monotonic()
         if until is not None and now >= until:
             if not any(r.plan for r in runs):  # stopping at the limit themselves: an anytime plan may come
+                for run in runs:
+                    children.resume(run.child)
                 _collect(runs, start, now + COLLECT_SECONDS)
             return
         _collect(runs, start, now + (POLL_SECONDS if until is None else min(POLL_SECONDS, until - now)))
