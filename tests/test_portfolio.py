@@ -25,8 +25,6 @@ from unified_planning.engines.results import ValidationResultStatus
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from assembly_tasks import cube, reach, write  # noqa: E402
 
-pytestmark = pytest.mark.fd
-
 FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
 HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
 
@@ -35,11 +33,16 @@ def _load(bench, tmp_path: Path) -> inchworm.Task:
     return inchworm.load(write(bench, tmp_path), bench.actions)
 
 
-def _no_children() -> bool:
-    return _wait_for(lambda: not child_processes(os.getpid()), 5)
+@pytest.fixture
+def no_process_left():
+    """After the test, no child of this process is left that was not there before it (fixtures may hold some)."""
+    before = set(child_processes(os.getpid()))
+    yield
+    assert _wait_for(lambda: not set(child_processes(os.getpid())) - before, 5), child_processes(os.getpid())
 
 
-def test_only_fast_downward_solves_it(tmp_path):
+@pytest.mark.fd
+def test_only_fast_downward_solves_it(tmp_path, no_process_left):
     problem, pack = relay(tmp_path)  # only Fast Downward solves it: a placement grips a second robot in transit
     task = inchworm.load(problem, (str(pack),))
     with pytest.raises(NoPlanError) as alone:
@@ -48,9 +51,9 @@ def test_only_fast_downward_solves_it(tmp_path):
     result = task.plan(time_limit=60)
     assert result.planner == "fd" and "no plan that delivers one robot at a time" in result.detail
     assert task.validate(result).ok
-    assert _no_children()
 
 
+@pytest.mark.fd
 @pytest.mark.slow
 def test_only_the_assembly_planner_solves_it_fast(tmp_path, cli):
     """The cube of examples/: the assembly planner in about a second, LAMA in 12 s, past the wait."""
@@ -61,8 +64,10 @@ def test_only_the_assembly_planner_solves_it_fast(tmp_path, cli):
     assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
 
 
+@pytest.mark.fd
+@pytest.mark.slow
 @pytest.mark.parametrize("bench, taken", [(FLOOR, "assembly"), (HIGH, "fd")])
-def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monkeypatch):
+def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monkeypatch, no_process_left):
     task = _load(bench, tmp_path)
     alone = {p: task.plan(planner=p, time_limit=60).length for p in ("assembly", "fd")}
     assert alone[taken] < alone[({"assembly", "fd"} - {taken}).pop()], alone
@@ -72,20 +77,20 @@ def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monk
     other = max(alone.values())
     assert f"found {other} steps in" in result.detail
     assert task.validate(result).ok
-    assert _no_children()
 
 
-def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path):
+@pytest.mark.fd
+def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_left):
     """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching."""
     task = _load(cube(40, 25), tmp_path)
     start = time.monotonic()
     with pytest.raises(LimitError, match="the assembly planner: .*; Fast Downward: "):
         task.plan(time_limit=2)
     assert time.monotonic() - start < 2 + portfolio.COLLECT_SECONDS + 2
-    assert _no_children()
 
 
-def test_a_proof_of_no_plan_answers_no_plan(write_file):
+@pytest.mark.fd
+def test_a_proof_of_no_plan_answers_no_plan(write_file, no_process_left):
     task = inchworm.load(write_file("walled.yaml", """
         grid: 6
         robots: 4
@@ -96,7 +101,6 @@ def test_a_proof_of_no_plan_answers_no_plan(write_file):
     with pytest.raises(NoPlanError, match=r"exhausted .*\(Fast Downward, under auto\)") as raised:
         task.plan(time_limit=60)
     assert raised.value.proof
-    assert _no_children()
 
 
 def test_the_rules_for_two_failures():
@@ -122,6 +126,7 @@ def _planners(pid: int) -> tuple[set[int], bool]:
     return found, any(_command_line(p).split(" ")[0].endswith("downward") for p in found)
 
 
+@pytest.mark.fd
 @pytest.mark.slow
 @pytest.mark.parametrize("number, code", [(signal.SIGTERM, ExitCode.TERMINATED), (signal.SIGINT, ExitCode.INTERRUPTED)])
 def test_a_signal_stops_both_planners(number, code, tmp_path):
@@ -145,6 +150,7 @@ def _state(pid: int) -> str:
         return "gone"
 
 
+@pytest.mark.fd
 @pytest.mark.slow
 def test_on_one_core_they_take_turns(tmp_path):
     """Pinned to one core, each planner is stopped (state T) while the other has its turn."""
@@ -171,6 +177,8 @@ def test_on_one_core_they_take_turns(tmp_path):
     assert _wait_for(lambda: not any(_running(p) for p in planners), 10), [_command_line(p) for p in planners]
 
 
+@pytest.mark.fd
+@pytest.mark.slow
 def test_a_plan_found_interleaved_is_accepted(tmp_path):
     problem = write(FLOOR, tmp_path)
     result = subprocess.run(["taskset", "-c", "0", sys.executable, "-m", "inchworm.cli.main", "plan", str(problem),
@@ -181,6 +189,7 @@ def test_a_plan_found_interleaved_is_accepted(tmp_path):
     assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
 
 
+@pytest.mark.fd
 def test_one_progress_line_for_both(tmp_path):
     from test_fd_configs import _on_a_terminal
 
@@ -190,6 +199,8 @@ def test_one_progress_line_for_both(tmp_path):
     assert shown.endswith("\r\x1b[K") and "inchworm:" not in out
 
 
+@pytest.mark.fd
+@pytest.mark.slow
 def test_the_memory_limit_bounds_the_assembly_planner_too(cli, tmp_path):
     """The command's interpreter, numpy loaded, holds more than 120 MB of address space: under that limit the
     assembly planner's child cannot map the arrays of the cube's grounding, and says so."""
