@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from inchworm.errors import Terminated
-from inchworm.planner.fast_downward import GRACE, group_running
+from inchworm.planner.fast_downward import GRACE
 
 PR_SET_PDEATHSIG = 1
 STOP_SECONDS = GRACE + 1.0  # SIGTERM to SIGKILL: Fast Downward's runner stops its own group within GRACE
@@ -183,9 +183,15 @@ def stop(child: Child, grace: float = STOP_SECONDS) -> None:
         _signal(child.pid, signal.SIGKILL)
         _exited(child, block=True)
     for group in child.groups:  # normally gone already: the child's runner stopped them
+        if not _group_alive(group):
+            continue
         _signal(group, signal.SIGTERM, group=True)
         deadline = time.monotonic() + GRACE
-        while group_running(group) and time.monotonic() < deadline:
+        while _group_alive(group) and time.monotonic() < deadline:
             time.sleep(0.02)
         _signal(group, signal.SIGKILL, group=True)
     child.reader.close()
+
+
+def _group_alive(group: int) -> bool:
+    return any(g == group for _, _, g in _processes())
