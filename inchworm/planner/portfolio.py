@@ -71,6 +71,8 @@ class Answer:
 
 @dataclass
 class Run:
+    """One planner's child as the supervisor follows it (filled in as its report arrives)."""
+
     name: str  # "assembly" or "fd"
     child: Child
     answer: Answer | Failure | None = None
