@@ -83,7 +83,7 @@ class Task(CompiledTask):
             raise RuntimeError(f"the schedule of a valid plan failed its check: {checked.reason}")
         return schedule
 
-    def plan(self, planner: str = DEFAULT_PLANNER, search: str = "lama", via: str = "pddl",
+    def plan(self, planner: str = DEFAULT_PLANNER, search: str = "lama", via: str = "fdr",
              time_limit: float | None = None, memory_limit: int | None = None,
              options: PlanOptions | None = None, **more) -> PlanResult:
         """Find a plan and replay it in the simulator; raises NoPlanError, LimitError or PlanRejected.

@@ -28,7 +28,7 @@ class PlanOptions:
 
     planner: str = DEFAULT_PLANNER
     search: str = "lama"
-    via: str = "pddl"  # what Fast Downward reads: the PDDL (translator) or our direct FDR
+    via: str = "fdr"  # what Fast Downward reads: our direct FDR, or the PDDL (through its translator)
     time_limit: float | None = None
     memory_limit: int | None = None  # MB
     workdir: Path | None = None  # where Fast Downward's input files go (a temporary directory when None)
