@@ -32,6 +32,7 @@ def test_the_doc_has_examples_of_every_part():
         assert call in code, call
 
 
+@pytest.mark.slow
 def test_the_doc_examples_run(tmp_path, monkeypatch, capsys):
     shutil.copytree(EXAMPLES, tmp_path / "examples")
     monkeypatch.chdir(tmp_path)
@@ -53,6 +54,7 @@ def test_errors_carry_the_cli_line_and_exit_code(write_file, cli):
     assert result.returncode == raised.value.exit_code == ExitCode.BAD_INPUT
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_no_plan_is_a_typed_error(write_file):
     task = inchworm.load(write_file("lonely.yaml", UNSOLVABLE))

@@ -26,6 +26,7 @@ goal: {reach: [5, 3, 0]}
     (GOOD.replace("axis: x", "axis: q"), "3:35", "axis must be x, y or z"),
     (GOOD.replace("robots: 4", "robots: four"), "2:9", "robots must be a whole number"),
 ])
+@pytest.mark.slow
 def test_bad_problem(text, where, fragment, cli, write_file, tmp_path):
     problem = write_file("bad.yaml", text)
     for command in (["compile", problem, "-o", tmp_path / "out"], ["plan", problem, "-o", tmp_path / "out"]):

@@ -65,6 +65,7 @@ def component(cells: set[Cell], start: Cell) -> set[Cell]:
     return seen
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_bridge_plan_is_found_and_accepted(bridge):
     problem, state, stdout = bridge
@@ -72,6 +73,7 @@ def test_bridge_plan_is_found_and_accepted(bridge):
     assert any(c in state.occupancy() for c in problem.reach_cells())
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_bridge_passes_over_the_wall(bridge):
     problem, state, _ = bridge
@@ -90,6 +92,7 @@ def test_bridge_passes_over_the_wall(bridge):
     assert all(c in connected for c in state.occupancy() if c[0] > high)
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_bridge_has_the_standalone_extension(bridge):
     """Robots are four long, so no span along x from a post before the wall ends at the
@@ -117,6 +120,7 @@ def frame_cells(low: Cell, high: Cell) -> set[Cell]:
     return cells
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_cube_plan_is_found_and_accepted(cube):
     problem, state, stdout = cube
@@ -124,6 +128,7 @@ def test_cube_plan_is_found_and_accepted(cube):
     assert {r.pose for r in state.robots} >= set(problem.goal.poses)
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_cube_forms_the_frame(cube):
     problem, state, _ = cube
@@ -135,6 +140,7 @@ def test_cube_forms_the_frame(cube):
     assert axes == [0] * 4 + [1] * 4 + [2] * 4, "four robots along each axis, one per edge"
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_the_paper_pack_alone_cannot_build_a_post(tmp_path, write_file, cli):
     """Why the bridge pack exists: nothing in ``paper`` turns a rider into a vertical robot."""
@@ -182,6 +188,7 @@ def bridge_states(problem: Problem) -> list[State]:
     return states
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco"])
 def test_bridge_actions_agree_with_the_translator(variant_name, make_problem, tmp_path):

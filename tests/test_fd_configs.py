@@ -41,6 +41,7 @@ def plans(reach6):
     return {s: reach6.plan(planner="fd", search=s, time_limit=120) for s in SEARCHES if s != "astar-lmcut"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("search", [s for s in SEARCHES if s != "astar-lmcut"])
 def test_every_search_finds_a_plan_the_simulator_accepts(search, plans, reach6):
     result = plans[search]
@@ -49,11 +50,13 @@ def test_every_search_finds_a_plan_the_simulator_accepts(search, plans, reach6):
     assert result.detail.startswith(f"{search} via fdr")  # the default: our direct FDR
 
 
+@pytest.mark.slow
 def test_optimal_searches_agree_and_anytime_is_no_longer_than_lama(plans):
     lengths = {s: r.length for s, r in plans.items()}
     assert lengths["astar-hmax"] == lengths["astar-blind"] <= lengths["lama-anytime"] <= lengths["lama"]
 
 
+@pytest.mark.slow
 def test_lmcut_on_the_reach_goal_is_explained_in_one_line(cli, tmp_path):
     result = cli("plan", REACH6, "--planner", "fd", "--search", "astar-lmcut", "-o", tmp_path / "out")
     line = assert_refused(result, "<search>:1:1", "astar-lmcut cannot handle this task")
@@ -61,6 +64,7 @@ def test_lmcut_on_the_reach_goal_is_explained_in_one_line(cli, tmp_path):
     assert not (tmp_path / "out" / "plan.txt").exists()
 
 
+@pytest.mark.slow
 def test_lmcut_plans_a_conjunctive_goal(write_file):
     task = inchworm.load(write_file("occupy.yaml", OCCUPY))
     optimal = task.plan(planner="fd", search="astar-lmcut", time_limit=120)
@@ -99,6 +103,7 @@ def test_alias_and_search_string_exclude_each_other(reach6, cli, tmp_path):
     assert result.returncode == ExitCode.BAD_INPUT and "not allowed with argument" in result.stderr
 
 
+@pytest.mark.slow
 def test_anytime_search_returns_its_best_plan_when_the_limit_strikes(reach6, plans):
     """Greedy finds a plan, then blind A* finds the optimal one again and again until the limit."""
     start = time.monotonic()
@@ -201,6 +206,7 @@ def _on_a_terminal(tmp_path: Path, *extra: str, command: str = "plan") -> tuple[
     return process.returncode, out, shown.decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_progress_on_a_terminal_only(tmp_path, cli):
     code, out, shown = _on_a_terminal(tmp_path)
     assert code == ExitCode.OK

@@ -120,12 +120,14 @@ def _small(name: str, robots: int | None = None) -> str:
         f"        robots: {robots}" if line.startswith("        robots:") else line for line in text.split("\n"))
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("name,robots,variant,solvable", CASES)
 def test_same_state_space_as_translator(name, robots, variant, solvable, make_problem, packs, tmp_path):
     _compare(make_problem(_small(name, robots)), packs["paper"], variant, tmp_path, solvable)
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("variant,robots", CLIMBS)
 def test_climbing_structure_same_state_space(variant, robots, make_problem, packs, tmp_path):
@@ -136,6 +138,7 @@ def test_climbing_structure_same_state_space(variant, robots, make_problem, pack
     _compare(problem, packs["bridge"], variant, tmp_path)
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("variant", ["caco", "canco"])
 def test_occupied_grips_same_state_space(variant, make_problem, packs, tmp_path):
@@ -187,6 +190,7 @@ def _random_problem(rng: random.Random) -> str:
     """
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_random_problems_validate_in_simulator_and_unified_planning(make_problem, packs, tmp_path):
     from unified_planning.engines.plan_validator import SequentialPlanValidator
@@ -244,6 +248,7 @@ def test_goals_that_always_or_never_hold(make_problem, packs, tmp_path):
         assert (result.plan == []) if solvable else (result.plan is None)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_stats_and_names_match_the_file(variant, packs):
     problem = load_problem(EXAMPLES / "reach8.yaml")
@@ -269,6 +274,7 @@ def test_fit_mask_is_ground_origins(make_problem, packs):
             assert np.array_equal(np.flatnonzero(fit_mask(problem, layout, space, masks)), expected)
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_cli_plan_via_fdr_end_to_end(tmp_path):
     out = tmp_path / "out"

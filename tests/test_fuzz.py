@@ -32,6 +32,7 @@ from inchworm.simulator import initial_state
 BOUNDED = settings(deadline=None, derandomize=True, database=None, suppress_health_check=list(HealthCheck))
 
 
+@pytest.mark.slow
 @settings(BOUNDED, max_examples=150)
 @given(text=problem_texts(), format_=st.sampled_from(["pddl", "pddl", "fdr"]))
 def test_problem_files(text, format_, tmp_path):
@@ -39,6 +40,7 @@ def test_problem_files(text, format_, tmp_path):
     run_command("problem", ["compile", problem, "--format", format_, "-o", tmp_path / "out"], allowed=(0, 2))
 
 
+@pytest.mark.slow
 @settings(BOUNDED, max_examples=150)
 @given(text=pack_texts())
 def test_packs(text, tmp_path):
@@ -46,6 +48,7 @@ def test_packs(text, tmp_path):
     run_command("pack", ["actions", "list", "--actions", "paper", pack], allowed=(0, 2))
 
 
+@pytest.mark.slow
 @settings(BOUNDED, max_examples=500)
 @given(text=expression, rule=st.sampled_from(["offset", "cells", "direction", "world_axis"]))
 def test_expressions(text, rule):
@@ -68,6 +71,7 @@ def _reach6_labels() -> list[str]:
     return sorted(set(labels))
 
 
+@pytest.mark.slow
 @settings(BOUNDED, max_examples=100)
 @given(data=st.data())
 def test_plan_files(data, tmp_path):
@@ -75,6 +79,7 @@ def test_plan_files(data, tmp_path):
     run_command("plan", ["validate", EXAMPLES / "reach6.yaml", plan], allowed=(0, 2, 4))
 
 
+@pytest.mark.slow
 @settings(BOUNDED, max_examples=150)
 @given(option=options, value=option_values)
 def test_options(option, value, tmp_path):
@@ -116,6 +121,7 @@ def agreement_dir(tmp_path_factory) -> Path:
 @settings(BOUNDED, max_examples=20)
 @given(variant=st.sampled_from(["caco", "ncanco"]),
        seed=st.integers(0, 2**32), length=st.integers(0, 6), corruption=st.sampled_from(["none", "drop", "swap", "other"]))
+@pytest.mark.slow
 def test_validate_agrees_with_unified_planning(variant, seed, length, corruption, agreement_dir):
     from unified_planning.engines.plan_validator import SequentialPlanValidator
 

@@ -42,6 +42,7 @@ becomes: transit
     (HOP + "name: hop2\n", "7:1", "duplicate key 'name'"),
     ("", "1:1", "the file is empty"),
 ])
+@pytest.mark.slow
 def test_a_bad_spec_is_refused_where_it_is_wrong(text, location, fragment, cli, write_file, tmp_path):
     write_file("mypack/hop.yaml", text)
     problem = EXAMPLES / "reach6.yaml"

@@ -48,6 +48,7 @@ def written(tmp_path_factory):
     return result
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_fast_downward_translates_it(variant, written):
@@ -57,6 +58,7 @@ def test_fast_downward_translates_it(variant, written):
     assert run.summary.axioms > 0, "the disjunctive goal compiles to axioms"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_pypi_pddl_reads_it(variant, written):
     task, domain, problem, _ = written[variant]
@@ -67,6 +69,7 @@ def test_pypi_pddl_reads_it(variant, written):
     assert len(goal.goal.operands) == 3  # reach, occupied, the robot's pose
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_tarski_reads_it(variant, written):
     task, domain, problem, _ = written[variant]
@@ -82,6 +85,7 @@ def _val(domain: Path, problem: Path, plan: Path) -> subprocess.CompletedProcess
                           timeout=120)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_val_accepts_the_plan(variant, written):
     task, domain, problem, plan = written[variant]

@@ -24,6 +24,7 @@ def up_validate(outdir: Path, plan: Path | None = None) -> ValidationResultStatu
     return SequentialPlanValidator().validate(problem, parsed).status
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("example", ["reach6", "reach8", "reach10"])
 @pytest.mark.parametrize("search", ["lama", "astar-hmax"])
@@ -40,6 +41,7 @@ def test_plan_examples(example, search, cli, tmp_path):
     assert validated.returncode == ExitCode.OK, validated.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_optimal_plan_is_no_longer_than_lama(cli, tmp_path):
     lengths = {}
@@ -50,6 +52,7 @@ def test_optimal_plan_is_no_longer_than_lama(cli, tmp_path):
     assert lengths["astar-hmax"] <= lengths["lama"]
 
 
+@pytest.mark.slow
 def test_broken_plan_is_rejected_by_both_validators(cli, tmp_path):
     assert cli("plan", EXAMPLES / "reach10.yaml", "-o", tmp_path / "out").returncode == 0
     lines = (tmp_path / "out" / "plan.txt").read_text().splitlines()
@@ -66,6 +69,7 @@ def test_broken_plan_is_rejected_by_both_validators(cli, tmp_path):
     assert "without reaching the goal" in result.stderr
 
 
+@pytest.mark.slow
 def test_unsolvable_problem_exits_no_plan(cli, write_file, tmp_path):
     problem = write_file("walled.yaml", """
         grid: 6

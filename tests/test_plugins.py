@@ -41,6 +41,7 @@ def _inchworm(python: Path, *args, cwd: Path | None = None) -> subprocess.Comple
                           cwd=cwd, timeout=300)
 
 
+@pytest.mark.slow
 def test_packs_list_says_where_each_pack_comes_from(plugin_python, tmp_path):
     mine = tmp_path / "mine"
     mine.mkdir()
@@ -56,6 +57,7 @@ def test_packs_list_says_where_each_pack_comes_from(plugin_python, tmp_path):
     assert rows["mine"].split()[1] == "directory" and rows["mine"].endswith(str(mine))
 
 
+@pytest.mark.slow
 def test_a_plugin_pack_is_usable_as_actions_name(plugin_python, tmp_path):
     listed = _inchworm(plugin_python, "actions", "list", "--actions", "paper", "stride")
     assert listed.returncode == ExitCode.OK, listed.stderr

@@ -177,6 +177,7 @@ def test_goals_and_initial_states_that_can_never_hold(text, where, fragment, pro
     compile_refused(problem_file(text), capsys, where, fragment)
 
 
+@pytest.mark.slow
 def test_an_insertion_away_from_an_aperture_is_invalid_for_both_validators(problem_file, tmp_path, capsys):
     from unified_planning.engines.plan_validator import SequentialPlanValidator
     from unified_planning.io import PDDLReader

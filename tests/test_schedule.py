@@ -50,6 +50,7 @@ def _every_order(layer, rng: random.Random):
     return [rng.sample(layer, len(layer)) for _ in range(24)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco", "canco", "ncanco"])
 def test_random_plans_schedules_validate_in_every_interleaving(variant_name, make_problem, paper_specs):
     problem = make_problem(WORLD)
@@ -84,6 +85,7 @@ def test_random_plans_schedules_validate_in_every_interleaving(variant_name, mak
     assert parallel > 60 and widest >= 3, "the walks seldom put several steps in one time step"
 
 
+@pytest.mark.slow
 def test_asap_is_tight_and_each_step_moved_earlier_is_refused(make_problem, paper_specs):
     """Every step after the first time step conflicts with one just before it, and joining it there fails the check."""
     problem = make_problem(WORLD)
@@ -129,6 +131,7 @@ def reach10_schedule(tmp_path_factory):
     return out, done.stdout
 
 
+@pytest.mark.slow
 def test_schedule_command_writes_the_json_and_prints_its_figures(reach10_schedule):
     out, stdout = reach10_schedule
     lines = stdout.splitlines()
@@ -164,6 +167,7 @@ def test_json_round_trips_and_reads_back_into_the_plans_steps(tmp_path):
     assert rows[1]["after"] == "4 3 0;4 2 0;4 1 0;4 0 0" and rows[1]["structure"] == "true"
 
 
+@pytest.mark.slow
 def test_validate_accepts_the_schedule_and_refuses_two_dependent_steps_together(reach10_schedule, tmp_path):
     out, _ = reach10_schedule
     done = run_cli("validate", REACH10, out)
@@ -183,6 +187,7 @@ def test_validate_accepts_the_schedule_and_refuses_two_dependent_steps_together(
     assert "and step 2 (place_right_angle_px_ny " in done.stderr and "not independent" in done.stderr
 
 
+@pytest.mark.slow
 def test_validate_refuses_a_schedule_whose_robot_or_cells_are_wrong(reach10_schedule, tmp_path):
     out, _ = reach10_schedule
     data = json.loads(out.read_text())
@@ -194,6 +199,7 @@ def test_validate_refuses_a_schedule_whose_robot_or_cells_are_wrong(reach10_sche
     assert 'time step 4, step 4 (traverse_right_angle' in done.stderr and '"r1"' in done.stderr
 
 
+@pytest.mark.slow
 def test_bad_schedule_input_is_one_line_with_its_position(reach10_schedule, tmp_path):
     out, _ = reach10_schedule
     text = out.read_text()
@@ -220,6 +226,7 @@ def test_csv_and_stdout(tmp_path):
     assert len(rows) == 12 and rows[0]["robot"] == "r1" and rows[0]["name"].startswith("insert")
 
 
+@pytest.mark.slow
 def test_plan_writes_the_schedule_after_the_simulator_accepts_the_plan(tmp_path):
     done = run_cli("plan", REACH10, "--via", "fdr", "--schedule", "-o", tmp_path, timeout=300)
     assert done.returncode == 0, done.stderr
@@ -232,6 +239,7 @@ def test_plan_writes_the_schedule_after_the_simulator_accepts_the_plan(tmp_path)
         list(enumerate(plan, 1))
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_viewer_animates_by_time_step_with_the_makespan_in_the_label(reach10_schedule, page10, tmp_path):
     """The page of a schedule has one frame per time step; each shows the plan's state after that time step."""

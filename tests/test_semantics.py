@@ -35,6 +35,7 @@ def random_states(problem, specs, count: int, seed: int, steps: int = 12):
     return states[:count]
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco", "canco", "ncanco"])
 def test_simulator_and_translator_agree_on_random_states(variant_name, make_problem, paper_specs, tmp_path):

@@ -82,6 +82,7 @@ def dask_cluster(tmp_path_factory):
                 process.wait()
 
 
+@pytest.mark.slow
 @pytest.mark.dask
 def test_sweep_on_a_dask_scheduler_and_worker(tmp_path, capsys, dask_cluster):
     sweep = write(tmp_path / "tiny.yaml", SWEEP)
@@ -132,6 +133,7 @@ def _marked(marker: str) -> list[int]:
     return found
 
 
+@pytest.mark.slow
 @pytest.mark.dask
 def test_ctrl_c_leaves_whole_rows_and_a_rerun_resumes(tmp_path, dask_cluster):
     sweep = write(tmp_path / "resume.yaml", SWEEP.replace("[6, 300]", "[grid]")

@@ -15,7 +15,8 @@ import pytest
 
 from inchworm.errors import ExitCode
 from inchworm.files import TEMPORARY_SUFFIX, remove_stale_scratch, remove_stale_temporaries, scratch_directory
-from test_robustness import GOOD, HARD, _big_fdr, _command_line, _descendants, _running, _start, _wait_for
+from inchworm.processes import alive, command_line, descendants
+from test_robustness import GOOD, HARD, _big_fdr, _start, _wait_for
 
 
 def _dead_pid() -> int:
@@ -27,14 +28,14 @@ def _dead_pid() -> int:
 
 def _kill(process: subprocess.Popen) -> set[int]:
     """SIGKILL ``process`` alone, then its orphaned planners (Fast Downward runs in its own session)."""
-    children = _descendants(process.pid)
+    children = descendants(process.pid)
     process.send_signal(signal.SIGKILL)
     process.communicate(timeout=60)
     assert process.returncode == -signal.SIGKILL
     for pid in children:
-        if _running(pid):
+        if alive(pid):
             os.kill(pid, signal.SIGKILL)
-    assert _wait_for(lambda: not any(_running(p) for p in children), 30), [_command_line(p) for p in children]
+    assert _wait_for(lambda: not any(alive(p) for p in children), 30), [command_line(p) for p in children]
     return children
 
 
@@ -58,8 +59,8 @@ def test_sigkill_during_the_search_leaves_scratch_that_the_next_run_removes(tmp_
     out = tmp_path / "out"
     process, scratch = _start(["plan", problem, "--planner", "fd", "--search", "astar-blind", "-o", out,
                                "--time-limit", "600", "-q"], tmp_path)
-    searching = lambda: any("downward" in _command_line(p) and "fast-downward.py" not in _command_line(p)  # noqa: E731
-                            for p in _descendants(process.pid))
+    searching = lambda: any("downward" in command_line(p) and "fast-downward.py" not in command_line(p)  # noqa: E731
+                            for p in descendants(process.pid))
     assert _wait_for(searching, 300), process.communicate()
     killed = process.pid
     _kill(process)

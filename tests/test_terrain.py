@@ -284,6 +284,7 @@ def test_the_examples_plan_with_the_readme_commands(tmp_path, example, packs, ce
     assert 0 < report["voxelise_seconds"] < 2
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_the_page_draws_the_terrain_mesh_translucent_over_its_cells(tmp_path):
     page = tmp_path / "pipe.html"

@@ -17,6 +17,7 @@ get_environment().credits_stream = None
 
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant, packs", [("caco", ("paper", "bridge")), ("ncanco", ("paper",))])
 def test_to_up_equals_the_pddl_we_write(variant, packs, write_file, tmp_path):
     """Both axes of the variants and both packs; unified-planning's reader takes 10-30 s per domain."""

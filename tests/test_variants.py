@@ -81,6 +81,7 @@ def test_all_variants_reach_the_same_configurations(world, configurations_at_lea
     assert sizes["caco"] < sizes["canco"] <= sizes["ncanco"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_plans_of_every_variant_replay_to_the_goal(variant, cli, tmp_path):
     example = EXAMPLES / "reach10.yaml"
@@ -95,6 +96,7 @@ def test_plans_of_every_variant_replay_to_the_goal(variant, cli, tmp_path):
     assert cli("validate", example, tmp_path / "plan.txt", "--variant", variant).returncode == 0
 
 
+@pytest.mark.slow
 def test_a_plan_of_one_variant_is_not_read_as_another(cli, tmp_path):
     example = EXAMPLES / "reach6.yaml"
     assert cli("plan", example, "-o", tmp_path).returncode == 0
@@ -123,6 +125,7 @@ def test_paper_figures_at_gs10():
     assert paper_state_bits(VARIANTS["ncanco"], 10) == 44011
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_stats_json_reports_both_groundings(cli):
     import json

@@ -166,6 +166,7 @@ def _spans_state(node: str, state: int) -> bool:
     return low <= state <= high
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_page_draws_robots_animates_and_stays_offline(page10):
     with Browser(*SIZE) as browser:
@@ -195,6 +196,7 @@ def test_page_draws_robots_animates_and_stays_offline(page10):
     assert REACH10_LABELS[0] in titles[1] and REACH10_LABELS[-1] in titles[12]
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_png_command_shows_the_final_structure(plan10, tmp_path):
     png = tmp_path / "reach10.png"
@@ -207,6 +209,7 @@ def test_png_command_shows_the_final_structure(plan10, tmp_path):
 # --- exported meshes -----------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".glb", ".stl", ".obj"])
 def test_exported_mesh_has_the_final_robots_volume_and_bounds(plan10, states10, tmp_path, suffix):
     out = tmp_path / f"final{suffix}"
@@ -229,6 +232,7 @@ def test_unknown_mesh_suffix_is_one_line_bad_input(tmp_path):
 # --- bad plans and the live server ---------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_bad_plan_is_reported_like_validate_before_any_server(plan10, tmp_path):
     bad = tmp_path / "bad.txt"
     lines = REACH10_LABELS[:1] + REACH10_LABELS[2:]  # the second insertion finds the aperture taken
@@ -249,6 +253,7 @@ def _first_line(process: subprocess.Popen, timeout: float) -> str:
     return lines[0]
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_live_server_serves_the_scene_on_loopback_then_stops(plan10):
     command = [sys.executable, "-m", "inchworm.cli.main", "view", str(REACH10), "--plan", str(plan10)]
