@@ -51,7 +51,7 @@ def alive(pid: int) -> bool:
             os.kill(pid, 0)
         except ProcessLookupError:
             return False
-        except PermissionError:
+        except (PermissionError, OverflowError):  # another user's process, or no such id here: leave it be
             return True
         return True
     info = process_info(pid)
@@ -94,6 +94,21 @@ def command_line(pid: int) -> str:
 
 
 def limit_address_space(megabytes: int) -> None:
-    """Cap this process's address space (``RLIMIT_AS``), as a child does before it runs a planner."""
+    """Cap this process's address space (``RLIMIT_AS``), as a child does before it runs a planner.
+
+    A hard limit already lower than ``megabytes`` stays as it is.
+    """
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
     limit = megabytes * 1024 * 1024
+    limit = limit if hard == resource.RLIM_INFINITY else min(limit, hard)
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+
+def proportional_megabytes(pid: int) -> float:
+    """The process's proportional set size in MB (pages shared with others count by share); 0 when gone."""
+    try:
+        rollup = (PROC / str(pid) / "smaps_rollup").read_text()
+    except OSError:
+        return 0.0
+    line = next((line for line in rollup.splitlines() if line.startswith("Pss:")), None)
+    return 0.0 if line is None else int(line.split()[1]) / 1024

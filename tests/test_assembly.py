@@ -1,6 +1,6 @@
 """The assembly planner: plans every validator accepts, in every variant; a pack it has never
 seen; as complete as breadth-first search over the full task on small tasks, except in the
-documented class (a robot that must wait in transit), where ``auto`` hands over to Fast Downward."""
+documented class (a robot that must wait in transit), where ``auto`` answers with Fast Downward's plan."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 import inchworm
-from conftest import EXAMPLES, ROOT
+from conftest import EXAMPLES
 from inchworm.compiler.variants import VARIANTS
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
 from inchworm.model.geometry import Pose
@@ -23,6 +23,7 @@ from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.transit import Moves
+from relay_task import relay
 from test_parsers import VALIDATE
 from test_planning import up_validate
 from unified_planning.engines.results import ValidationResultStatus
@@ -176,38 +177,11 @@ def test_as_complete_as_breadth_first_search_on_small_tasks(tmp_path):
     assert solved >= 6, "the sample must hold solvable tasks"
 
 
-RELAY = """\
-name: brace
-description: A rider with another robot right behind it steps forward and down, bracing on it.
-employable: [x, y]
-displacement: "+4u -1w"
-axis: "+u"
-supported: "0..3u -1w"
-occupied: "-1u"
-free: "4..7u"
-becomes: structure
-"""
-RELAY_PROBLEM = """\
-grid: [16, 3, 3]
-robots: 3
-apertures: [{at: [0, 1, 1], axis: x}]
-structure: [{at: [4, 1, 0], axis: x}]
-goal:
-  robots: [{at: [8, 1, 0], axis: x}]
-"""
-
-
 @pytest.mark.slow
 @pytest.mark.fd
 def test_the_class_it_cannot_handle(tmp_path, cli):
     """A placement that grips a robot waiting in transit behind the rider: two robots in transit at once."""
-    pack = tmp_path / "relay"
-    pack.mkdir()
-    (pack / "brace.yaml").write_text(RELAY)
-    for name in ("insert", "traverse"):
-        (pack / f"{name}.yaml").write_text((ROOT / "inchworm" / "actions" / "paper" / f"{name}.yaml").read_text())
-    problem = tmp_path / "relay.yaml"
-    problem.write_text(RELAY_PROBLEM)
+    problem, pack = relay(tmp_path)
     alone = cli("plan", problem, "--actions", pack, "--planner", "assembly", "-o", tmp_path / "a")
     assert alone.returncode == ExitCode.NO_PLAN, alone.stdout + alone.stderr
     lines = alone.stderr.strip().splitlines()
@@ -215,7 +189,7 @@ def test_the_class_it_cannot_handle(tmp_path, cli):
     assert not (tmp_path / "a" / "plan.txt").exists()
     auto = cli("plan", problem, "--actions", pack, "--planner", "auto", "--search", "astar-blind", "-o", tmp_path / "b")
     assert auto.returncode == ExitCode.OK, auto.stderr
-    assert "after the assembly planner found none" in auto.stdout
+    assert "(auto, " in auto.stdout and "the assembly planner: assembly: no plan that delivers" in auto.stdout
     assert len((tmp_path / "b" / "plan.txt").read_text().splitlines()) == 7
 
 

@@ -24,6 +24,7 @@ def up_validate(outdir: Path, plan: Path | None = None) -> ValidationResultStatu
     return SequentialPlanValidator().validate(problem, parsed).status
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("example", ["reach6", "reach8", "reach10"])
 @pytest.mark.parametrize("search", ["lama", "astar-hmax"])
@@ -33,13 +34,14 @@ def test_plan_examples(example, search, cli, tmp_path):
     assert result.returncode == ExitCode.OK, result.stderr
     assert "accepted by the simulator" in result.stdout
     outdir = tmp_path / "out"
-    assert sorted(p.name for p in outdir.iterdir()) == ["domain.pddl", "plan.txt", "problem.pddl"]
+    assert sorted(p.name for p in outdir.iterdir()) == ["domain.pddl", "output.sas", "plan.txt", "problem.pddl"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"], "no stray output.sas or sas_plan"
     assert up_validate(outdir) == ValidationResultStatus.VALID
     validated = cli("validate", EXAMPLES / f"{example}.yaml", outdir / "plan.txt")
     assert validated.returncode == ExitCode.OK, validated.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_optimal_plan_is_no_longer_than_lama(cli, tmp_path):
     lengths = {}
@@ -50,6 +52,7 @@ def test_optimal_plan_is_no_longer_than_lama(cli, tmp_path):
     assert lengths["astar-hmax"] <= lengths["lama"]
 
 
+@pytest.mark.slow
 def test_broken_plan_is_rejected_by_both_validators(cli, tmp_path):
     assert cli("plan", EXAMPLES / "reach10.yaml", "-o", tmp_path / "out").returncode == 0
     lines = (tmp_path / "out" / "plan.txt").read_text().splitlines()
@@ -66,6 +69,7 @@ def test_broken_plan_is_rejected_by_both_validators(cli, tmp_path):
     assert "without reaching the goal" in result.stderr
 
 
+@pytest.mark.slow
 def test_unsolvable_problem_exits_no_plan(cli, write_file, tmp_path):
     problem = write_file("walled.yaml", """
         grid: 6

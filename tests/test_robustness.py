@@ -177,6 +177,7 @@ def test_goals_and_initial_states_that_can_never_hold(text, where, fragment, pro
     compile_refused(problem_file(text), capsys, where, fragment)
 
 
+@pytest.mark.slow
 def test_an_insertion_away_from_an_aperture_is_invalid_for_both_validators(problem_file, tmp_path, capsys):
     from unified_planning.engines.plan_validator import SequentialPlanValidator
     from unified_planning.io import PDDLReader
@@ -347,9 +348,8 @@ def test_sigterm_and_sigkill_while_writing_fdr(tmp_path, problem_file):
     stale = temporaries()
     assert len(stale) == 1 and stale[0].name.endswith(TEMPORARY_SUFFIX), "only SIGKILL leaves one, marked as such"
     write_atomic(out / "other.txt", "x")
-    assert stale[0].exists(), "a write of another file leaves it"
+    assert not stale[0].exists(), "the next write into its directory removes it (its process is gone)"
     assert main(["compile", str(problem_file(GOOD)), "--format", "fdr", "-o", str(out)]) == ExitCode.OK
-    assert not stale[0].exists(), "the next write of output.sas removes it"
     assert sorted(p.name for p in out.iterdir()) == ["other.txt", "output.sas"]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 
 import pytest
-from differential import compare_with_translator, random_walk
+from inchworm.authoring.differential import compare_with_translator, random_walk
 from inchworm.compiler.variants import VARIANTS
 from inchworm.simulator import check_global, initial_state
 
@@ -35,6 +35,7 @@ def random_states(problem, specs, count: int, seed: int, steps: int = 12):
     return states[:count]
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 @pytest.mark.parametrize("variant_name", ["caco", "ncaco", "canco", "ncanco"])
 def test_simulator_and_translator_agree_on_random_states(variant_name, make_problem, paper_specs, tmp_path):

@@ -11,13 +11,14 @@ import threading
 import time
 from pathlib import Path
 
+from inchworm.authoring.command import plan_count
 from inchworm.cli.schedule import cmd_schedule
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm import limits
 from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
 from inchworm.errors import ExitCode, InchwormError, InputError, PlanRejected, Position, Terminated, one_line
-from inchworm.files import write_atomic
+from inchworm.files import remove_stale_scratch, write_atomic
 from inchworm.planner import DEFAULT_PLANNER, PLANNERS, SEARCHES
 from inchworm.task import Task, load
 
@@ -74,7 +75,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from inchworm.simulator.schedule import is_schedule_file
+    from inchworm.simulator.schedule_file import is_schedule_file
 
     task = load_task(args)
     if is_schedule_file(args.plan):
@@ -147,6 +148,18 @@ def cmd_action_view(args: argparse.Namespace) -> int:
     return view_action(tuple(args.actions), args.name, args.html, args.png, args.frame, args.no_serve)
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    from inchworm.authoring.command import check_command
+
+    return check_command(args.packs, args.problem)
+
+
+def cmd_test(args: argparse.Namespace) -> int:
+    from inchworm.authoring.command import test_command
+
+    return test_command(args.packs, args.problem, args.plans, args.seed, args.full_validator)
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from inchworm.viewer.command import view
 
@@ -199,8 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(plan)
     plan.add_argument("--planner", choices=sorted(PLANNERS), default=DEFAULT_PLANNER,
                       help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
-                           "auto: assembly, then fd in the remaining time")
-    plan.add_argument("--via", choices=("pddl", "fdr"), default="pddl")
+                           "auto: both at once, the shorter plan")
+    plan.add_argument("--via", choices=("pddl", "fdr"), default="fdr",
+                      help="what Fast Downward reads: our direct FDR (default) or the PDDL, through its translator")
     plan.add_argument("--search", choices=tuple(SEARCHES), default="lama",
                       help="a Fast Downward configuration (see docs/cli.md); default lama")
     given = plan.add_mutually_exclusive_group()
@@ -266,6 +280,20 @@ def build_parser() -> argparse.ArgumentParser:
     action_view.add_argument("--no-serve", action="store_true", help="do not start the live server")
     _add_limit(action_view)
     action_view.set_defaults(run=cmd_action_view)
+    for name, room, run, what in (
+            ("check", "default room", cmd_check, "lint packs: dead and redundant actions, inverses, ground operators"),
+            ("test", "test room", cmd_test, "random plans judged by the simulator and unified-planning; "
+                                            "the direct FDR against the translator's")):
+        authoring = actions_commands.add_parser(name, help=what + " (docs/authoring.md)")
+        authoring.add_argument("packs", nargs="+", metavar="PACK")
+        authoring.add_argument("--problem", default=None, metavar="PROBLEM.yaml", help=f"default: the {room}")
+        _add_limit(authoring)
+        authoring.set_defaults(run=run)
+    testing = actions_commands.choices["test"]
+    testing.add_argument("--plans", type=plan_count, default=200, metavar="N", help="per variant (default 200)")
+    testing.add_argument("--seed", type=int, default=0, metavar="S")
+    testing.add_argument("--full-validator", action="store_true",
+                         help="run unified-planning's SequentialPlanValidator on every plan (slow)")
 
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)
@@ -307,6 +335,7 @@ def _run(argv: list[str] | None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as done:  # --help
         return int(done.code or 0)
+    remove_stale_scratch()  # what runs killed by SIGKILL left in $TMPDIR (docs/cli.md, signals)
     with limits.using(**dict(getattr(args, "limit", []))):
         return int(args.run(args))
 

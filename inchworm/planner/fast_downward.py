@@ -14,7 +14,6 @@ import re
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, replace
@@ -22,6 +21,7 @@ from importlib import util
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from inchworm.files import scratch_directory
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError, PlannerError, Position, quote
 from inchworm.processes import group_running
 from inchworm.progress import Progress
@@ -255,7 +255,7 @@ def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | No
     if memory_limit_mb is not None:
         command += ["--overall-memory-limit", f"{int(memory_limit_mb)}M"]
     command += config.arguments(inputs)
-    with tempfile.TemporaryDirectory(prefix="inchworm-fd-") as scratch:
+    with scratch_directory("fd") as scratch:
         work = Path(scratch)
         lines: list[str] = []
         start = time.monotonic()
@@ -297,12 +297,18 @@ def run_planner(inputs: list[Path], search: str = "lama", time_limit: float | No
     raise PlannerError(f"Fast Downward failed with exit code {code}: {tail}", ExitCode.INTERNAL)
 
 
+def proves_unsolvable(config: Configuration, code: int) -> bool:
+    """Whether an exit without a plan proves that none exists: Fast Downward proved it (10, 11), or one of
+    our own configurations, all complete searches, ran out of states (12); not a bounded search (13)."""
+    return code in (10, 11) or (code == 12 and config in SEARCHES.values())
+
+
 def plan_task(task: CompiledTask, options: PlanOptions) -> Found:
     """Fast Downward on the full task: PDDL through its translator, or our direct FDR (kept in ``options.workdir``)."""
     config = configuration(options.search, options.fd_alias, options.fd_search)
     progress = Progress(options.progress)
     try:
-        with tempfile.TemporaryDirectory(prefix="inchworm-plan-") as scratch:
+        with scratch_directory("plan") as scratch:
             if options.via == "fdr":
                 progress.show("writing FDR")
                 inputs = [task.write_fdr((options.workdir or Path(scratch)) / "output.sas")]
@@ -312,7 +318,8 @@ def plan_task(task: CompiledTask, options: PlanOptions) -> Found:
             result = run_planner(inputs, time_limit=options.remaining(), memory_limit_mb=options.memory_limit,
                                  config=config, progress=progress)
             if result.plan is None:
-                raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)")
+                raise NoPlanError(f"no plan: the search space was exhausted ({result.seconds:.1f} s)",
+                                  proof=proves_unsolvable(config, result.exit_code))
             raw = Path(scratch) / "sas_plan"
             raw.write_text("\n".join(result.plan) + "\n")
             steps = task.reader().read(raw)

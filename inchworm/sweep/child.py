@@ -13,12 +13,12 @@ import os
 import resource
 import signal
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from inchworm.files import scratch_directory
 from inchworm.processes import limit_address_space
 
 if TYPE_CHECKING:
@@ -151,7 +151,7 @@ def main() -> None:
     signal.signal(signal.SIGTERM, _terminate)
     _die_with_parent()
     limit_address_space(job["memory_limit"])
-    with tempfile.TemporaryDirectory(prefix="inchworm-job-") as work:
+    with scratch_directory("job") as work:
         try:
             result = run(job, Path(work))
         except MemoryError:

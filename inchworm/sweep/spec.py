@@ -6,6 +6,7 @@ See ``docs/sweeps.md`` for the schema.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from inchworm.compiler.variants import VARIANTS
 from inchworm.dsl.packs import load_actions
 from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
 from inchworm.errors import InputError, Position
+from inchworm.files import exists
 from inchworm.model.geometry import ROBOT_LENGTH
 
 GOAL_KINDS = ("reach-floor", "reach-3d", "structure")
@@ -138,7 +140,7 @@ def _cells(items: dict[str, Node], root: Node) -> tuple[tuple[int, int], ...]:
 def _resolve_pack(reference: str, base: Path) -> str:
     """A pack directory relative to the sweep file, when it exists there; otherwise the name as given."""
     candidate = base / reference
-    return str(candidate) if not Path(reference).is_absolute() and candidate.exists() else reference
+    return str(candidate) if not Path(reference).is_absolute() and exists(candidate) else reference
 
 
 def _packs(node: Node | None, base: Path) -> tuple[tuple[str, ...], ...]:
@@ -155,7 +157,7 @@ def _packs(node: Node | None, base: Path) -> tuple[tuple[str, ...], ...]:
             try:
                 load_actions((name,))
             except InputError as error:
-                if str(error.where).startswith(name + ":"):  # the pack itself is missing: say where it was named
+                if isinstance(error.where, Position) and error.where.file == name:  # the pack itself is missing
                     raise member.fail(error.message) from None
                 raise
             names.append(name)
@@ -194,8 +196,8 @@ def _goals(node: Node | None) -> tuple[GoalGenerator, ...]:
 def _limits(node: Node) -> JobLimits:
     items = mapping(node, required=("time", "memory"), what="limits")
     seconds = items["time"].value
-    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or seconds <= 0:
-        raise items["time"].fail(f"the time limit must be a positive number of seconds, not {seconds!r}")
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not 0 < seconds < math.inf:
+        raise items["time"].fail(f"the time limit must be a positive, finite number of seconds, not {seconds!r}")
     return JobLimits(float(seconds), integer(items["memory"], "the memory limit (MB)", minimum=MIN_MEMORY_MB))
 
 
@@ -212,7 +214,7 @@ def parse_sweep(root: Node, source: Path) -> Sweep:
         variants=_choices(items.get("variants"), "variant", tuple(VARIANTS), ["caco"]),
         planners=_choices(items.get("planners"), "planner", tuple(PLANNERS), ["fd"]),
         searches=_choices(items.get("searches"), "search", tuple(SEARCHES), ["lama"]),
-        vias=_choices(items.get("via"), "via", VIAS, ["pddl"]),
+        vias=_choices(items.get("via"), "via", VIAS, ["fdr"]),
         packs=_packs(items.get("packs"), source.parent),
         goals=_goals(items.get("goal")),
         instances=integer(items["instances"], "instances", minimum=1),

@@ -1,0 +1,170 @@
+"""Planners in forked child processes: start one, pause and resume it, measure and stop it with its family.
+
+A child's *family* is the child and every process group its own children lead: Fast Downward's
+driver runs in a session of its own (``fast_downward.run_planner``), so stopping the child alone
+would leave the search running. Linux ``/proc`` tells the family; a child also dies with its
+parent (``PR_SET_PDEATHSIG``), so a supervisor killed by SIGKILL leaves no planner behind.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import pickle
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, Pipe
+from typing import Any, NoReturn
+
+from inchworm.errors import Terminated
+from inchworm.planner.fast_downward import GRACE
+from inchworm.processes import group_running, processes, proportional_megabytes
+
+PR_SET_PDEATHSIG = 1
+STOP_SECONDS = GRACE + 1.0  # SIGTERM to SIGKILL: Fast Downward's runner stops its own group within GRACE
+
+
+@dataclass
+class Child:
+    """A forked child that reports one value on ``reader``; ``groups`` are the process groups it started."""
+
+    pid: int
+    reader: Connection
+    since: float  # when it was started or last resumed
+    paused: bool = False
+    groups: set[int] = field(default_factory=set)
+    reaped: bool = False
+
+
+def _terminate(signum: int, frame: object) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not interrupt the cleanup
+    raise Terminated()
+
+
+def _die_with_parent(parent: int) -> None:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):  # not Linux: the supervisor's cleanup is the only guard
+        return
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        raise Terminated()
+
+
+def start(work: Callable[[], Any], out_of_memory: Any = None) -> Child:
+    """Fork a child that runs ``work()`` and sends its value back, or ``out_of_memory`` when a MemoryError
+    escapes (even from the sending: it is pickled before the work starts). The child ignores SIGINT (the
+    supervisor decides when planners stop) and turns SIGTERM into ``Terminated``, so that ``finally``
+    blocks, Fast Downward's runner among them, clean up."""
+    reader, writer = Pipe(duplex=False)
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:
+        reader.close()
+        _run_child(work, pickle.dumps(out_of_memory), writer, parent)
+    writer.close()
+    return Child(pid, reader, time.monotonic())
+
+
+def _run_child(work: Callable[[], Any], out_of_memory: bytes, writer: Connection, parent: int) -> NoReturn:
+    code = 0
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, _terminate)
+        _die_with_parent(parent)
+        try:
+            writer.send(work())
+        except MemoryError:
+            writer.send_bytes(out_of_memory)
+    except BaseException:  # Terminated, or the supervisor gone: nothing to report to anyone
+        code = 1
+    finally:
+        os._exit(code)  # never unwind into the parent's stack that the fork copied
+
+
+def family(child: Child) -> list[int]:
+    """The child's pid and the pids of the process groups its children lead; updates ``child.groups``."""
+    table = [info for info in processes() if info.alive]
+    mine = os.getpgrp()
+    child.groups |= {info.group for info in table if info.parent == child.pid and info.group != mine}
+    return [child.pid] + [info.pid for info in table if info.group in child.groups and info.pid != child.pid]
+
+
+def _signal(pid: int, number: int, group: bool = False) -> None:
+    try:
+        (os.killpg if group else os.kill)(pid, number)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def pause(child: Child) -> None:
+    """SIGSTOP the child, then its groups (stopped first, it cannot start one after the look)."""
+    _signal(child.pid, signal.SIGSTOP)
+    family(child)
+    for group in child.groups:
+        _signal(group, signal.SIGSTOP, group=True)
+    child.paused = True
+
+
+def resume(child: Child) -> None:
+    if child.reaped:
+        return
+    for group in child.groups:
+        _signal(group, signal.SIGCONT, group=True)
+    _signal(child.pid, signal.SIGCONT)
+    child.paused = False
+    child.since = time.monotonic()
+
+
+def megabytes(child: Child) -> float:
+    """The family's memory: proportional set size (pages shared with the supervisor count by share)."""
+    return sum(proportional_megabytes(pid) for pid in family(child))
+
+
+def _exited(child: Child, block: bool = False) -> bool:
+    if child.reaped:
+        return True
+    try:
+        pid, _ = os.waitpid(child.pid, 0 if block else os.WNOHANG)
+    except ChildProcessError:
+        pid = child.pid
+    child.reaped = pid == child.pid
+    return child.reaped
+
+
+def ending(child: Child) -> str:
+    """How a child that closed its pipe ended: its exit status or signal (it is reaped)."""
+    try:
+        _, status = os.waitpid(child.pid, 0)
+    except ChildProcessError:
+        return "already reaped"
+    child.reaped = True
+    if os.WIFSIGNALED(status):
+        return f"killed by {signal.Signals(os.WTERMSIG(status)).name}"
+    return f"exit status {os.WEXITSTATUS(status)}"
+
+
+def stop(child: Child, grace: float = STOP_SECONDS) -> None:
+    """SIGCONT, SIGTERM, then after ``grace`` seconds SIGKILL for the child and its groups; reaps it.
+    A child already reaped is never signalled again (its pid may belong to another process by now)."""
+    if not child.reaped:
+        family(child)
+        resume(child)
+        _signal(child.pid, signal.SIGTERM)
+        deadline = time.monotonic() + grace
+        while not _exited(child) and time.monotonic() < deadline:
+            time.sleep(0.01)
+    if not child.reaped:
+        _signal(child.pid, signal.SIGKILL)
+        _exited(child, block=True)
+    for group in child.groups:  # normally gone already: the child's runner stopped them
+        if not group_running(group):
+            continue
+        _signal(group, signal.SIGTERM, group=True)
+        deadline = time.monotonic() + GRACE
+        while group_running(group) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        _signal(group, signal.SIGKILL, group=True)
+    child.reader.close()
