@@ -92,12 +92,13 @@ def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_le
 
 @pytest.mark.fd
 def test_a_proof_of_no_plan_answers_no_plan(write_file, no_process_left):
-    task = inchworm.load(write_file("walled.yaml", """
+    # One robot cannot reach the far corner, though robots without number could: the relaxation that
+    # plan runs first (docs/assembly.md) lets it through, and the planners must prove it.
+    task = inchworm.load(write_file("lonely.yaml", """
         grid: 6
-        robots: 4
+        robots: 1
         apertures: [{at: [0, 0, 1], axis: x}]
-        obstacles: [{box: {min: [4, 0, 0], max: [4, 5, 5]}}]
-        goal: {reach: [5, 3, 0]}
+        goal: {reach: [5, 5, 0]}
     """))
     with pytest.raises(NoPlanError, match=r"exhausted .*\(Fast Downward, under auto\)") as raised:
         task.plan(time_limit=60)

@@ -51,10 +51,20 @@ def find_plan(task: CompiledTask, options: PlanOptions) -> Found:
 
 
 def _refuse_unreachable(task: CompiledTask, options: PlanOptions) -> None:
-    """NoPlanError with the reason when the relaxation proves a goal part never holds (docs/assembly.md)."""
-    from inchworm.compiler.reach import unreachable_reason
+    """NoPlanError with the reason when the relaxation proves a goal part never holds (docs/assembly.md).
 
-    reason = unreachable_reason(task.problem, task.specs, options.remaining())
+    It runs in a forked child: the planners' children, forked next, must not inherit the heap its arrays
+    leave behind (it would count against their memory limit, or hide it)."""
+    from inchworm.compiler.reach import unreachable_reason
+    from inchworm.planner import children
+
+    child = children.start(lambda: unreachable_reason(task.problem, task.specs, options.remaining()))
+    try:
+        reason = child.reader.recv()
+    except EOFError:  # the child died (out of memory...): nothing proven
+        reason = None
+    finally:
+        children.stop(child)
     if reason is not None:
         raise NoPlanError(reason)
 
