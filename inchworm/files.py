@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import IO
 
 from inchworm.errors import InputError, Position
-from inchworm.processes import alive
+from inchworm.processes import alive, max_pid
 
 TEMPORARY_SUFFIX = ".inchworm-tmp"
 _PID = r"([1-9][0-9]{0,9})"  # a process id (Linux's are under 2**22)
@@ -42,7 +42,8 @@ def _umask() -> int:
 def _stale(entry: os.DirEntry, pattern: re.Pattern[str], directory: bool) -> bool:
     """Whether ``entry`` is named by ``pattern`` for a process that no longer runs, and is this user's."""
     found = pattern.fullmatch(entry.name)
-    if found is None or int(found.group(1)) == os.getpid() or alive(int(found.group(1))):
+    pid = None if found is None else int(found.group(1))
+    if pid is None or pid == os.getpid() or pid > max_pid() or alive(pid):  # no pid of this machine: leave it be
         return False
     try:
         ours = entry.stat(follow_symlinks=False).st_uid == os.getuid()

@@ -58,6 +58,14 @@ def alive(pid: int) -> bool:
     return info is not None and info.alive
 
 
+def max_pid() -> int:
+    """The largest process id this machine hands out (Linux's ``pid_max``; 2**22, its ceiling, without /proc)."""
+    try:
+        return int((PROC / "sys" / "kernel" / "pid_max").read_text())
+    except (OSError, ValueError):
+        return 1 << 22
+
+
 def children(pid: int) -> list[int]:
     """The processes whose parent is ``pid``."""
     return [info.pid for info in processes() if info.parent == pid]

@@ -234,7 +234,7 @@ FORM_COMMANDS = {  # the command each kind of file goes through; PATH is the cas
 
 def first_scheduled_step() -> dict:
     """The JSON of the first step of a short schedule on examples/reach6.yaml (the schedule template's action)."""
-    from differential import random_walk
+    from inchworm.authoring.differential import random_walk
 
     from inchworm import load
     from inchworm.simulator import initial_state

@@ -151,7 +151,7 @@ def test_interrupt_stops_the_planner_and_removes_its_files(signum, code, tmp_pat
     scratch = tmp_path / "tmp"
     scratch.mkdir()
     command = [sys.executable, "-m", "inchworm.cli.main", "plan", str(BRIDGE[0]), "--planner", "fd", "--actions", *BRIDGE[1],
-               "--search", "astar-blind", "-o", str(tmp_path / "out")]
+               "--via", "pddl", "--search", "astar-blind", "-o", str(tmp_path / "out")]  # the translator takes long
     cli = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            env=os.environ | {"TMPDIR": str(scratch)})
     deadline = time.monotonic() + 60

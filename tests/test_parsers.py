@@ -97,7 +97,7 @@ def test_val_accepts_the_plan(variant, written):
 def test_val_rejects_what_the_simulator_rejects(tmp_path):
     task = inchworm.load(EXAMPLES / "reach6.yaml")
     domain, problem = task.write_pddl(tmp_path)
-    steps = task.plan(search="lama").steps
+    steps = task.plan(search="lama").labels
     whole = tmp_path / "plan.txt"
     whole.write_text("\n".join(steps) + "\n")
     assert "Plan valid" in _val(domain, problem, whole).stdout

@@ -312,7 +312,8 @@ def test_a_signal_stops_fast_downward_and_removes_temporaries(number, code, tmp_
     problem = tmp_path / "hard.yaml"
     problem.write_text(HARD)
     out = tmp_path / "out"
-    process, scratch = _start(["plan", problem, "--planner", "fd", "--search", "astar-blind", "-o", out, "--time-limit", "600"],
+    process, scratch = _start(["plan", problem, "--planner", "fd", "--via", "pddl", "--search", "astar-blind", "-o", out,
+                               "--time-limit", "600"],
                               tmp_path)
     searching = lambda: any("downward" in command_line(p) and "fast-downward.py" not in command_line(p)  # noqa: E731
                             for p in descendants(process.pid))

@@ -57,7 +57,7 @@ def test_sigkill_during_the_search_leaves_scratch_that_the_next_run_removes(tmp_
     problem = tmp_path / "hard.yaml"
     problem.write_text(HARD)
     out = tmp_path / "out"
-    process, scratch = _start(["plan", problem, "--planner", "fd", "--search", "astar-blind", "-o", out,
+    process, scratch = _start(["plan", problem, "--planner", "fd", "--via", "pddl", "--search", "astar-blind", "-o", out,
                                "--time-limit", "600", "-q"], tmp_path)
     searching = lambda: any("downward" in command_line(p) and "fast-downward.py" not in command_line(p)  # noqa: E731
                             for p in descendants(process.pid))
