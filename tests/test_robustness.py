@@ -302,8 +302,9 @@ def _wait_for(condition, timeout: float) -> bool:
     return False
 
 
-HARD = ("grid: 9\nrobots: 9\napertures: [{at: [0, 0, 1], axis: x}]\nobstacles: [{box: {min: [4, 0, 0], max: [4, 8, 2]}}]\n"
-        "goal: {reach: [8, 8, 0]}\n")
+# Far for blind A*, and reachable: a wall that paper cannot cross would be refused before any search
+# (plan's reach pre-check, docs/assembly.md), with no Fast Downward to signal.
+HARD = "grid: 9\nrobots: 9\napertures: [{at: [0, 0, 1], axis: x}]\ngoal: {reach: [8, 8, 0]}\n"
 
 
 @pytest.mark.fd
