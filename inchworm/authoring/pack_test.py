@@ -9,7 +9,10 @@ cut from its states, as their validators would (docs/authoring.md, "Testing a pa
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import random
+import signal
 import threading
 import time
 from dataclasses import dataclass
@@ -17,7 +20,7 @@ from dataclasses import dataclass
 from inchworm.authoring.differential import any_ground_label, grounded, near_misses, random_walk
 from inchworm.authoring.fdr_equal import FdrComparison, StateSpaceTooLarge, compare_fdr
 from inchworm.authoring.room import describe, room_for_tests, small_room
-from inchworm.authoring.up_verdicts import Judge, UpVerdict, up_problem
+from inchworm.authoring.up_verdicts import Judge, UpVerdict, import_judges, up_problem
 from inchworm.compiler import pddl
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.errors import one_line
@@ -189,6 +192,19 @@ def run_variant(task: Task, plans: int, seed: int, domain_text: str | None = Non
                          time.monotonic() - started, found)
 
 
+def _variant_job(job: tuple) -> VariantResult:
+    """One variant's plans, in a worker process: the variants are judged side by side on the machine's cores."""
+    room, specs, name, plans, seed, full_validator = job
+    variant = VARIANTS[name]
+    return run_variant(Task(room, specs, variant, lifted_actions(specs, variant)), plans, seed, full_validator=full_validator)
+
+
+def _quiet_worker() -> None:
+    """A worker leaves Ctrl-C to the command, and dies at once on SIGTERM (the command then stops the pool)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class _Background(threading.Thread):
     """The FDR comparison, run beside the plans: the translator is a child process, so both make progress."""
 
@@ -224,16 +240,23 @@ def run(specs: tuple, problem: Problem | None, plans: int, seed: int, full_valid
     room = room_for_tests(specs) if problem is None else problem
     out(f"testing {len(specs)} actions {describe(room)}: {plans} random plans per variant (seed {seed})")
     agree = True
+    jobs = [(room, specs, name, plans, seed + offset, full_validator) for offset, name in enumerate(VARIANTS)]
+    workers = min(len(jobs), len(os.sched_getaffinity(0)))
+    if workers > 1:
+        import_judges()  # once, before the fork: the workers share the imported modules
+    pool = multiprocessing.get_context("fork").Pool(workers, initializer=_quiet_worker) if workers > 1 else None
     try:
-        for offset, variant in enumerate(VARIANTS.values()):
-            task = Task(room, specs, variant, lifted_actions(specs, variant))
-            result = run_variant(task, plans, seed + offset, full_validator=full_validator)
+        results = pool.imap(_variant_job, jobs) if pool is not None else map(_variant_job, jobs)
+        for result in results:
             out(result.line())
             if result.parting is not None:
                 agree = False
                 for line in result.parting.lines():
                     out(line)
-    finally:  # also on Ctrl-C or SIGTERM: the translator's temporaries go with it
+    finally:  # also on Ctrl-C or SIGTERM: the workers stop, the translator's temporaries go with the thread
+        if pool is not None:
+            pool.terminate()
+            pool.join()
         background.join()
     if background.error is not None:
         out(f"fdr     {background.error}")

@@ -17,6 +17,14 @@ from pathlib import Path
 from typing import Any
 
 
+def import_judges() -> None:
+    """Import what the judges use (Fast Downward's parser, unified-planning's model and simulator) ahead of time."""
+    import fast_downward.translate.pddl_parser  # noqa: F401
+    import unified_planning.engines.plan_validator  # noqa: F401
+    import unified_planning.engines.sequential_simulator  # noqa: F401
+    import unified_planning.shortcuts  # noqa: F401
+
+
 @dataclass(frozen=True)
 class UpVerdict:
     """Where a plan fails (1-based; one past its length: the goal) or None when valid, and why."""
