@@ -69,7 +69,7 @@ def component(cells: set[Cell], start: Cell) -> set[Cell]:
 @pytest.mark.fd
 def test_bridge_plan_is_found_and_accepted(bridge):
     problem, state, stdout = bridge
-    assert stdout.startswith("plan: ") and "found by lama via pddl" in stdout
+    assert stdout.startswith("plan: ") and "found by lama via fdr" in stdout
     assert any(c in state.occupancy() for c in problem.reach_cells())
 
 
@@ -124,7 +124,7 @@ def frame_cells(low: Cell, high: Cell) -> set[Cell]:
 @pytest.mark.fd
 def test_cube_plan_is_found_and_accepted(cube):
     problem, state, stdout = cube
-    assert "found by lama via pddl" in stdout
+    assert "found by lama via fdr" in stdout
     assert {r.pose for r in state.robots} >= set(problem.goal.poses)
 
 

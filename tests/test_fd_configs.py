@@ -210,7 +210,7 @@ def _on_a_terminal(tmp_path: Path, *extra: str, command: str = "plan") -> tuple[
 def test_progress_on_a_terminal_only(tmp_path, cli):
     code, out, shown = _on_a_terminal(tmp_path)
     assert code == ExitCode.OK
-    assert "inchworm: writing PDDL" in shown and "Fast Downward: searching" in shown and "expanded" in shown
+    assert "inchworm: writing FDR" in shown and "Fast Downward: searching" in shown and "expanded" in shown
     assert shown.endswith("\r\x1b[K"), "the status line is erased at the end"
     assert "inchworm:" not in out
     code, _, shown = _on_a_terminal(tmp_path, "--quiet")

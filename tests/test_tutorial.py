@@ -20,6 +20,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.fd]
 
 DOC = ROOT / "docs" / "authoring.md"
 FENCE = re.compile(r"^(`{3,})(\w*)\s*$")
+OTHER_PLANNER = re.compile(r"\(auto, [^()]*(\([^()]*\)[^()]*)*\)")
 SECONDS = re.compile(r"\d+(?:\.\d+)? s\b")
 
 
@@ -98,6 +99,8 @@ def scratch(tmp_path_factory) -> Path:
 
 
 def _normal(line: str) -> str:
+    """Times, the checkout's path and what auto's other planner did (a race) are left out of the comparison."""
+    line = OTHER_PLANNER.sub("(auto, ...)", line)
     return SECONDS.sub("T s", line.replace(str(ROOT), "/work/main")).rstrip()
 
 
