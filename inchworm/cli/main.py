@@ -204,11 +204,9 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="inchworm", description="Plan self-assembly of modular lattice robots.")
-    commands = parser.add_subparsers(dest="command", required=True)
-
-    plan = commands.add_parser("plan", help="compile, plan with Fast Downward, check the plan in the simulator")
+def _add_plan(commands) -> None:
+    """The ``plan`` command."""
+    plan = commands.add_parser("plan", help="compile, plan (the assembly planner, Fast Downward, or both), check the plan in the simulator")
     _add_common(plan)
     plan.add_argument("--planner", choices=sorted(PLANNERS), default=DEFAULT_PLANNER,
                       help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
@@ -231,6 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="also write OUTDIR/schedule.json: the plan in parallel time steps (docs/schedules.md)")
     plan.set_defaults(run=cmd_plan)
 
+
+def _add_task_commands(commands) -> None:
+    """``compile``, ``validate``, ``schedule`` and ``stats``: one problem and its plans, no search."""
     compile_ = commands.add_parser("compile", help="write PDDL or FDR for a variant")
     _add_common(compile_)
     compile_.add_argument("--format", choices=("pddl", "fdr"), default="pddl")
@@ -258,6 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="also run Fast Downward's translator and report its counts")
     stats.set_defaults(run=cmd_stats)
 
+
+def _add_actions(commands) -> None:
+    """``actions list|draw|view|check|test``: the tools for authors of packs."""
     actions = commands.add_parser("actions", help="list the actions of packs")
     actions_commands = actions.add_subparsers(dest="actions_command", required=True)
     listing = actions_commands.add_parser("list")
@@ -295,6 +299,9 @@ def build_parser() -> argparse.ArgumentParser:
     testing.add_argument("--full-validator", action="store_true",
                          help="run unified-planning's SequentialPlanValidator on every plan (slow)")
 
+
+def _add_views(commands) -> None:
+    """``view`` and ``reach``: the structures and the reach map in meshcat."""
     view = commands.add_parser("view", help="show a problem and a plan in meshcat")
     _add_common(view)
     view.add_argument("--plan", default=None)
@@ -312,6 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
     reach.add_argument("--no-serve", action="store_true", help="do not start the live server")
     reach.set_defaults(run=cmd_reach)
 
+
+def _add_sweep(commands) -> None:
+    """The ``sweep`` command."""
     sweep = commands.add_parser("sweep", help="coverage sweeps on Dask (the paper's Figures 5 and 6)")
     sweep.add_argument("sweep", metavar="SWEEP.yaml")
     sweep.add_argument("-o", "--output", type=output_dir, required=True, metavar="DIR",
@@ -322,6 +332,16 @@ def build_parser() -> argparse.ArgumentParser:
                        help="worker processes of the local cluster, one job each at a time (default: 1)")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.set_defaults(run=cmd_sweep)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="inchworm", description="Plan self-assembly of modular lattice robots.")
+    commands = parser.add_subparsers(dest="command", required=True)
+    _add_plan(commands)
+    _add_task_commands(commands)
+    _add_actions(commands)
+    _add_views(commands)
+    _add_sweep(commands)
     return parser
 
 
