@@ -10,6 +10,8 @@ MESSAGE_LIMIT = 1000  # characters of a whole message
 
 
 class ExitCode(IntEnum):
+    """The exit codes of the command line (docs/cli.md)."""
+
     OK = 0
     NO_PLAN = 1  # the task is unsolvable, or the search space was exhausted
     BAD_INPUT = 2  # malformed YAML, grammar error, unknown action, pose outside the grid...

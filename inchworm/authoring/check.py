@@ -34,6 +34,8 @@ CACO = VARIANTS["caco"]
 
 @dataclass(frozen=True)
 class Finding:
+    """One line of ``actions check``: where in the pack, how grave (error, warning or note), and what."""
+
     where: Position
     severity: str  # one of SEVERITIES
     message: str
@@ -44,6 +46,8 @@ class Finding:
 
 @dataclass(frozen=True)
 class Report:
+    """All findings of one check, the room they were found in, and how many actions were checked."""
+
     findings: tuple[Finding, ...]
     room: str  # where the actions were checked, as the summary says it
     actions: int

@@ -24,11 +24,13 @@ Fact = tuple[int, int]
 
 
 class SasFormatError(ValueError):
-    pass
+    """An ``output.sas`` text that is not Fast Downward's format, version 3."""
 
 
 @dataclass(frozen=True)
 class Operator:
+    """One operator of an FDR task: its prevail conditions and its effects as (conditions, variable, value)."""
+
     name: str
     conditions: tuple[Fact, ...]
     effects: tuple[tuple[tuple[Fact, ...], int, int], ...]  # (effect conditions, var, value)
@@ -159,7 +161,7 @@ class Sas:
 
 
 class StateSpaceTooLarge(Exception):
-    pass
+    """The room's state space has more states than the comparison explores."""
 
 
 def explore(sas: Sas, keep: set[str], limit: int = 200_000):

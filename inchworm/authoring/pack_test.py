@@ -152,6 +152,8 @@ def parting(variant: str, plan: list[str], ours: UpVerdict, theirs: UpVerdict) -
 
 @dataclass(frozen=True)
 class VariantResult:
+    """What the random plans of one variant gave: how many were valid or refused, and the first parting."""
+
     variant: str
     plans: int
     steps: int

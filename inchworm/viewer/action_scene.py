@@ -81,6 +81,8 @@ class Label:
 
 @dataclass(frozen=True)
 class ActionScene:
+    """An action drawn in every world frame it folds into: the frames, their labels and the scene."""
+
     spec: ActionSpec
     frames: tuple[FrameView, ...]
     labels: tuple[Label, ...]

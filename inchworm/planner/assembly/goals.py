@@ -40,6 +40,8 @@ class Part:
 
 @dataclass(frozen=True)
 class Group:
+    """Goal parts searched as one (a pose alone, or the occupied cells of one block) and the distance field to them."""
+
     parts: tuple[int, ...]  # indices into Goals.parts
     field: np.ndarray  # int32 distances over the grid, FAR where unreachable
     floor: int  # the lowest z of its parts' cells
@@ -47,6 +49,8 @@ class Group:
 
 @dataclass(frozen=True)
 class Goals:
+    """The goal as the search reads it: its parts, their groups, and the scaffold chains to them."""
+
     parts: tuple[Part, ...]
     groups: tuple[Group, ...]
     group_of: tuple[int, ...]  # the group of each part

@@ -38,6 +38,8 @@ OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the neares
 
 @dataclass(frozen=True)
 class Outcome:
+    """A build order found: its ground actions, the robots delivered and the structures explored."""
+
     actions: list[GroundAction]
     delivered: int
     explored: int

@@ -209,6 +209,8 @@ def _score(site: Site) -> tuple[int, int]:
 
 @dataclass(frozen=True)
 class Pipelined:
+    """The plan re-timed for the schedule: its actions, its makespan, and whether no order beats it."""
+
     actions: list[GroundAction]
     makespan: int
     optimal: bool  # no order of the deliveries, each on its earliest shortest trip, has a shorter makespan
