@@ -198,7 +198,8 @@ def _variant_job(job: tuple) -> VariantResult:
     """One variant's plans, in a worker process: the variants are judged side by side on the machine's cores."""
     room, specs, name, plans, seed, full_validator = job
     variant = VARIANTS[name]
-    return run_variant(Task(room, specs, variant, lifted_actions(specs, variant)), plans, seed, full_validator=full_validator)
+    task = Task(room, specs, variant, lifted_actions(specs, variant))
+    return run_variant(task, plans, seed, full_validator=full_validator)
 
 
 def _quiet_worker() -> None:

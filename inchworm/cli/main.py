@@ -206,7 +206,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _add_plan(commands) -> None:
     """The ``plan`` command."""
-    plan = commands.add_parser("plan", help="compile, plan (the assembly planner, Fast Downward, or both), check the plan in the simulator")
+    plan = commands.add_parser("plan", help="compile, plan (the assembly planner, Fast Downward, or both), "
+                                            "check the plan in the simulator")
     _add_common(plan)
     plan.add_argument("--planner", choices=sorted(PLANNERS), default=DEFAULT_PLANNER,
                       help="fd: Fast Downward on the full task; assembly: build order and robot paths; "
