@@ -19,11 +19,10 @@ from multiprocessing.connection import Connection, Pipe
 from typing import Any, NoReturn
 
 from inchworm.errors import Terminated
-from inchworm.planner.fast_downward import GRACE
 from inchworm.processes import group_running, processes, proportional_megabytes
 
 PR_SET_PDEATHSIG = 1
-STOP_SECONDS = GRACE + 1.0  # SIGTERM to SIGKILL: Fast Downward's runner stops its own group within GRACE
+STOP_SECONDS = 1.0  # SIGTERM to SIGKILL for a child and its groups, signalled together
 
 
 @dataclass
@@ -147,24 +146,23 @@ def ending(child: Child) -> str:
 
 
 def stop(child: Child, grace: float = STOP_SECONDS) -> None:
-    """SIGCONT, SIGTERM, then after ``grace`` seconds SIGKILL for the child and its groups; reaps it.
-    A child already reaped is never signalled again (its pid may belong to another process by now)."""
+    """SIGCONT, then SIGTERM to the child and its groups at once, SIGKILL to what is left after ``grace``; reaps it.
+
+    A child already reaped is never signalled again (its pid may belong to another process by now).
+    """
     if not child.reaped:
         family(child)
         resume(child)
         _signal(child.pid, signal.SIGTERM)
-        deadline = time.monotonic() + grace
-        while not _exited(child) and time.monotonic() < deadline:
-            time.sleep(0.01)
+    groups = [group for group in child.groups if group_running(group)]
+    for group in groups:  # Fast Downward's search stops at once; its runner in the child need not be waited for
+        _signal(group, signal.SIGTERM, group=True)
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline and not (_exited(child) and not any(map(group_running, groups))):
+        time.sleep(0.01)
     if not child.reaped:
         _signal(child.pid, signal.SIGKILL)
         _exited(child, block=True)
-    for group in child.groups:  # normally gone already: the child's runner stopped them
-        if not group_running(group):
-            continue
-        _signal(group, signal.SIGTERM, group=True)
-        deadline = time.monotonic() + GRACE
-        while group_running(group) and time.monotonic() < deadline:
-            time.sleep(0.02)
+    for group in groups:
         _signal(group, signal.SIGKILL, group=True)
     child.reader.close()
