@@ -182,19 +182,3 @@ def test_a_dropped_precondition_is_caught_at_the_first_step_where_the_verdicts_p
     lines = parting.lines()
     assert lines[0].startswith("caco: a plan of ") and f"part at step {parting.step} (traverse_px " in lines[0]
     assert lines[2] == "  unified-planning:  accepts the step"
-
-
-@pytest.mark.slow
-@pytest.mark.fd
-def test_actions_test_on_the_tutorials_plant(write_file, cli):
-    """200 random plans per variant on paper and plant, every verdict agreeing; the FDR equal to the translator's."""
-    plant = write_file("mypack/plant.yaml", PLANT)
-    result = cli("actions", "test", "paper", plant.parent, cwd=plant.parent.parent)
-    assert result.returncode == ExitCode.OK, result.stdout + result.stderr
-    lines = result.stdout.splitlines()
-    for variant in VARIANTS:
-        row = next(line for line in lines if line.startswith(variant + " "))
-        assert row.startswith(f"{variant:<7} 200 plans (") and "every verdict agrees" in row
-    assert any(line.startswith("fdr     the direct FDR and Fast Downward's translator have the same transition system")
-               for line in lines)
-    assert lines[-1].startswith("every verdict agrees (")

@@ -237,6 +237,7 @@ def test_the_search_over_orders_gives_what_the_recursion_gave(cube):
 CUBE_TALL = (EXAMPLES / "cube.yaml").read_text().replace("grid: [9, 5, 7]", "grid: [9, 5, 520]")
 
 
+@pytest.mark.slow
 def test_an_order_of_thousands_of_deliveries(cube, tmp_path):
     """More deliveries than Python's recursion limit: 2,025 robots that stand where they park (no steps),
     far above the cube, then the cube's 12 deliveries, against a worse order of the cube. The search

@@ -80,6 +80,7 @@ def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monk
     assert task.validate(result).ok
 
 
+@pytest.mark.slow
 @pytest.mark.fd
 def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_left):
     """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching."""

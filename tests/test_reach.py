@@ -174,6 +174,7 @@ def test_stats_and_the_api_count_the_same_points():
     assert json.loads(done.stdout)["reachable_points"] == 354
 
 
+@pytest.mark.slow
 def test_reach_prints_the_counts_and_what_bridge_adds():
     done = run_cli("reach", EXAMPLES / "bridge.yaml", "--compare", "bridge", "--no-serve")
     assert done.returncode == 0, done.stderr

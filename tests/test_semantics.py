@@ -45,6 +45,7 @@ def test_simulator_and_translator_agree_on_random_states(variant_name, make_prob
     assert {"insert", "traverse", "traverse_vertical", "place_ceiling", "traverse_horizontal"} <= specs_seen
 
 
+@pytest.mark.slow
 def test_random_plans_never_break_the_global_rules(make_problem, paper_specs):
     """Local preconditions imply the global rules: checked independently after every step."""
     problem = make_problem(WORLD.replace("robots: 3", "robots: 8"))

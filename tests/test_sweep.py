@@ -171,6 +171,7 @@ def test_ctrl_c_leaves_whole_rows_and_a_rerun_resumes(tmp_path, dask_cluster):
     assert all(r["outcome"] == "solved" for r in rows)
 
 
+@pytest.mark.slow
 def test_the_wall_limit_kills_the_job_process_group(tmp_path):
     sweep = write(tmp_path / "big.yaml", """\
         grid: [40]

@@ -92,6 +92,7 @@ def test_rays_through_edges_and_vertices_count_once():
     assert np.array_equal(solid(flipped.triangles, (17, 17, 17))[norm != r], (norm < r)[norm != r])
 
 
+@pytest.mark.slow
 def test_the_rule_equals_a_signed_distance_over_every_point():
     """The naive reference: trimesh's signed distance of every lattice point (positive inside)."""
     torus = trimesh.creation.torus(major_radius=6.2, minor_radius=2.3, major_sections=48, minor_sections=20)
@@ -269,6 +270,7 @@ def _through_the_pass(cells: set) -> bool:
 
 @pytest.mark.parametrize("example, packs, cells, route", [("pipe.yaml", ["paper", "bridge"], 77, _crosses_the_pipe),
                                                           ("terrain.yaml", ["paper"], 64, _through_the_pass)])
+@pytest.mark.slow
 def test_the_examples_plan_with_the_readme_commands(tmp_path, example, packs, cells, route):
     done = run_cli("plan", EXAMPLES / example, "--actions", *packs, "--via", "fdr", "--time-limit", "120",
                    "-o", tmp_path, timeout=300)

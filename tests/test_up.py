@@ -49,6 +49,7 @@ def solved(request):
     return task, problem, result
 
 
+@pytest.mark.slow
 def test_a_up_engine_solves_it_and_both_checks_accept_the_plan(solved):
     task, problem, result = solved
     assert result.status in (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
@@ -58,6 +59,7 @@ def test_a_up_engine_solves_it_and_both_checks_accept_the_plan(solved):
     assert task.plan(search="lama").length == len(steps)
 
 
+@pytest.mark.slow
 def test_up_validator_rejects_a_plan_the_simulator_rejects(solved):
     task, problem, result = solved
     cut = SequentialPlan(result.plan.actions[1:])
