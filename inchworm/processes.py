@@ -101,6 +101,15 @@ def command_line(pid: int) -> str:
         return ""
 
 
+def send_signal(pid: int, number: int, group: bool = False) -> bool:
+    """Signal a process, or its whole process group; False when there is none (or it is not ours to signal)."""
+    try:
+        (os.killpg if group else os.kill)(pid, number)
+    except (ProcessLookupError, PermissionError):
+        return False
+    return True
+
+
 def limit_address_space(megabytes: int) -> None:
     """Cap this process's address space (``RLIMIT_AS``), as a child does before it runs a planner.
 

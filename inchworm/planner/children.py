@@ -19,7 +19,7 @@ from multiprocessing.connection import Connection, Pipe
 from typing import Any, NoReturn
 
 from inchworm.errors import Terminated
-from inchworm.processes import group_running, processes, proportional_megabytes
+from inchworm.processes import group_running, processes, proportional_megabytes, send_signal
 
 PR_SET_PDEATHSIG = 1
 STOP_SECONDS = 1.0  # SIGTERM to SIGKILL for a child and its groups, signalled together
@@ -91,19 +91,12 @@ def family(child: Child) -> list[int]:
     return [child.pid] + [info.pid for info in table if info.group in child.groups and info.pid != child.pid]
 
 
-def _signal(pid: int, number: int, group: bool = False) -> None:
-    try:
-        (os.killpg if group else os.kill)(pid, number)
-    except (ProcessLookupError, PermissionError):
-        pass
-
-
 def pause(child: Child) -> None:
     """SIGSTOP the child, then its groups (stopped first, it cannot start one after the look)."""
-    _signal(child.pid, signal.SIGSTOP)
+    send_signal(child.pid, signal.SIGSTOP)
     family(child)
     for group in child.groups:
-        _signal(group, signal.SIGSTOP, group=True)
+        send_signal(group, signal.SIGSTOP, group=True)
     child.paused = True
 
 
@@ -111,8 +104,8 @@ def resume(child: Child) -> None:
     if child.reaped:
         return
     for group in child.groups:
-        _signal(group, signal.SIGCONT, group=True)
-    _signal(child.pid, signal.SIGCONT)
+        send_signal(group, signal.SIGCONT, group=True)
+    send_signal(child.pid, signal.SIGCONT)
     child.paused = False
     child.since = time.monotonic()
 
@@ -153,16 +146,16 @@ def stop(child: Child, grace: float = STOP_SECONDS) -> None:
     if not child.reaped:
         family(child)
         resume(child)
-        _signal(child.pid, signal.SIGTERM)
+        send_signal(child.pid, signal.SIGTERM)
     groups = [group for group in child.groups if group_running(group)]
     for group in groups:  # Fast Downward's search stops at once; its runner in the child need not be waited for
-        _signal(group, signal.SIGTERM, group=True)
+        send_signal(group, signal.SIGTERM, group=True)
     deadline = time.monotonic() + grace
     while time.monotonic() < deadline and not (_exited(child) and not any(map(group_running, groups))):
         time.sleep(0.01)
     if not child.reaped:
-        _signal(child.pid, signal.SIGKILL)
+        send_signal(child.pid, signal.SIGKILL)
         _exited(child, block=True)
     for group in groups:
-        _signal(group, signal.SIGKILL, group=True)
+        send_signal(group, signal.SIGKILL, group=True)
     child.reader.close()

@@ -9,7 +9,6 @@ exception, Ctrl-C and SIGTERM included.
 from __future__ import annotations
 
 import math
-import os
 import re
 import signal
 import subprocess
@@ -23,7 +22,7 @@ from typing import TYPE_CHECKING
 
 from inchworm.files import scratch_directory
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError, PlannerError, Position, quote
-from inchworm.processes import group_running
+from inchworm.processes import group_running, send_signal
 from inchworm.progress import Progress
 
 from inchworm.planner.base import Found, PlanOptions
@@ -147,17 +146,9 @@ def read_status(status: SearchStatus, line: str) -> SearchStatus:
     return status
 
 
-def _signal_group(group: int, number: int) -> bool:
-    try:
-        os.killpg(group, number)
-    except (ProcessLookupError, PermissionError):
-        return False
-    return True
-
-
 def stop_group(process: subprocess.Popen, grace: float = GRACE) -> None:
     """Stop the planner's whole process group: SIGTERM, then SIGKILL after ``grace`` seconds."""
-    if not _signal_group(process.pid, signal.SIGTERM):
+    if not send_signal(process.pid, signal.SIGTERM, group=True):
         process.wait()
         return
     deadline = time.monotonic() + grace
@@ -166,7 +157,7 @@ def stop_group(process: subprocess.Popen, grace: float = GRACE) -> None:
         if not group_running(process.pid):
             break
         time.sleep(0.02)
-    _signal_group(process.pid, signal.SIGKILL)
+    send_signal(process.pid, signal.SIGKILL, group=True)
     process.wait()
 
 

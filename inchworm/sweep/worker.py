@@ -16,6 +16,7 @@ import tempfile
 import time
 from typing import IO
 
+from inchworm.processes import send_signal
 from inchworm.sweep.child import GROUNDING_PHASES, STOP_GRACE_SECONDS
 from inchworm.sweep.jobs import Job
 
@@ -44,20 +45,13 @@ def _wait(pid: int, output: IO[bytes], limit: float) -> tuple[bool, float]:
         time.sleep(0.05)
 
 
-def _signal_group(pid: int, signum: int) -> None:
-    try:
-        os.killpg(pid, signum)
-    except ProcessLookupError:
-        pass
-
-
 def _stop(pid: int) -> None:
     """SIGTERM, so the child stops the planners it started in their own groups; then SIGKILL its group."""
-    _signal_group(pid, signal.SIGTERM)
+    send_signal(pid, signal.SIGTERM, group=True)
     deadline = time.monotonic() + STOP_GRACE_SECONDS
     while time.monotonic() < deadline and os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is None:
         time.sleep(0.05)
-    _signal_group(pid, signal.SIGKILL)
+    send_signal(pid, signal.SIGKILL, group=True)
 
 
 def _read_output(stdout: str) -> tuple[str, dict | None]:
@@ -98,7 +92,7 @@ def run_job(job: Job) -> dict:
         exited, started = _wait(child.pid, out, job.time_limit)
         if not exited:
             _stop(child.pid)
-        _signal_group(child.pid, signal.SIGKILL)  # anything left in its group
+        send_signal(child.pid, signal.SIGKILL, group=True)  # anything left in its group
         _, status, usage = os.wait4(child.pid, 0)
         child.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
