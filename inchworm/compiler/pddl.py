@@ -238,7 +238,7 @@ def init_atoms(problem: Problem, variant: Variant, state: State) -> list[Atom]:
         init += [Atom("plus_one", (coord_name(i, v), coord_name(i, v + 1))) for v in range(n - 1)]
     if variant.countable:
         init += [Atom("robot_less", (count_name(k), count_name(k - 1))) for k in range(1, problem.robots + 1)]
-    for aperture in problem.apertures:
+    for aperture in problem.open_apertures:
         init.append(Atom("at_aperture", _cell_args(aperture.pose.origin) + (CANONICAL_ANGLES[aperture.pose.axis],)))
     init += [Atom("obstacle_at", _cell_args(c)) for c in sorted(problem.obstacles)]
     return init + state_atoms(problem, state, variant)

@@ -80,7 +80,7 @@ def compile_task(problem: str | Path, actions: Sequence[str | Path] | str | Path
 def _check_size(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> None:
     """Refuse, before grounding, a task whose ground operators could not fit in memory."""
     X, Y, Z = problem.size
-    agents = 1 if variant.countable else max(1, problem.robots + len(problem.structure))
+    agents = 1 if variant.countable else max(1, problem.robot_count)
     limits.active().check("ground_operators", len(actions) * X * Y * Z * agents, Position(problem.path, 1, 1),
                           "the estimate of ground operators (lifted actions x grid cells"
                           + (" x robots)" if agents > 1 else ")"))

@@ -189,7 +189,7 @@ def ground_origins(problem: Problem, schema: Schema, masks: WorldMasks) -> np.nd
     """The origins (n x 3 int array) where the schema fits: cells in the grid, grips possible."""
     if not schema.draws_robot:
         return np.argwhere(fit_grid(problem, schema, masks)).astype(np.int64)
-    origins = np.array([a.pose.origin for a in problem.apertures if a.pose.axis == schema.aperture_axis],
+    origins = np.array([a.pose.origin for a in problem.open_apertures if a.pose.axis == schema.aperture_axis],
                        dtype=np.int64).reshape(-1, 3)
     keep = np.ones(len(origins), dtype=bool)
     for offset, mask in [(o, masks.free_ok) for o in schema.grid_offsets()] + \

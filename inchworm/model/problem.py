@@ -7,25 +7,50 @@ from functools import cached_property
 from pathlib import Path
 
 from inchworm.dsl.expressions import AXES
-from inchworm.dsl.source import Node, integer, load_yaml, mapping, sequence, text
+import re
+
+from inchworm.dsl.source import Node, boolean, integer, load_yaml, mapping, sequence, text
 from inchworm import limits
 from inchworm.errors import InputError, quote
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours, unpowered_bar
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours, pose_of, unpowered_bar
 from inchworm.model.terrain import HEIGHTMAP_KEYS, MESH_KEYS, Terrain, goal_shape, heightmap_obstacle, join, mesh_obstacle
 
-PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "goal")
+PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "transit", "failed", "goal")
+SITE_KINDS = ("structure", "transit", "failed")
+DEFAULT_PREFIX = {"structure": "s", "transit": "t", "failed": "f", "outside": "r"}
+NAME = re.compile(r"[a-z][a-z0-9_]{0,63}")
+RESERVED_NAME = re.compile(r"([xyzn][0-9]+|ang[0-9]+)")  # the PDDL objects and constants robots would clash with
 
 
 @dataclass(frozen=True)
 class Aperture:
-    """Where robots enter: their pose there, and the powered rail under it."""
+    """Where robots enter: their pose there, and the powered rail under it; a closed (jammed) one lets none in."""
 
     pose: Pose
+    closed: bool = False
 
     def rail(self) -> tuple[Cell, ...]:
         frame = aperture_frame(self.pose.axis)
         below = tuple(-c for c in frame.w.vector)
         return tuple(add(cell, below) for cell in self.pose.cells())
+
+
+@dataclass(frozen=True)
+class SiteRobot:
+    """A robot the problem places on the lattice: its name and its four connectors, connector 1 first."""
+
+    name: str
+    cells: tuple[Cell, ...]
+
+    @property
+    def pose(self) -> Pose:
+        return pose_of(self.cells)
+
+
+def site_robot(name: str, pose: Pose, connector1: Cell | None = None) -> SiteRobot:
+    """The robot at ``pose`` with connector 1 at ``connector1`` (either end; the lowest by default)."""
+    cells = pose.cells()
+    return SiteRobot(name, cells[::-1] if connector1 is not None and connector1 == cells[-1] else cells)
 
 
 @dataclass(frozen=True)
@@ -39,7 +64,12 @@ class Goal:
 
 @dataclass(frozen=True)
 class Problem:
-    """A problem file read and checked: the grid, the robots outside, apertures, obstacles, structure and goal."""
+    """A problem file read and checked: the grid, the robots outside, apertures, obstacles, the site and the goal.
+
+    The site is what stands on the lattice at the start: ``structure``, robots in ``transit``
+    and ``failed`` robots. A failed robot is an obstacle (it conducts no power and carries no
+    rider), so its cells are in ``obstacles`` too; ``terrain_obstacles`` leaves them out.
+    """
 
     path: str
     size: tuple[int, int, int]
@@ -49,6 +79,9 @@ class Problem:
     structure: tuple[Pose, ...]
     goal: Goal
     terrain: Terrain = field(default_factory=Terrain, compare=False)  # meshes to draw, voxelisation time
+    structure_names: tuple[str, ...] = ()  # one per structure robot; s1, s2... when the file names none
+    transit: tuple[SiteRobot, ...] = ()
+    failed: tuple[SiteRobot, ...] = ()
 
     def inside(self, cell: Cell) -> bool:
         return all(0 <= cell[i] < self.size[i] for i in range(3))
@@ -57,11 +90,33 @@ class Problem:
         """Why no robot may ever stand on ``cell`` whatever the robots do, or '' when one may."""
         if not self.inside(cell):
             return "outside the grid"
+        if cell in self.failed_cells:
+            return f"failed robot {self.failed_cells[cell]}"
         if cell in self.obstacles:
             return "an obstacle"
         if cell in self.anchors:
             return "an aperture's rail"
         return ""
+
+    @cached_property
+    def failed_cells(self) -> dict[Cell, str]:
+        """The failed robots' cells, each with the robot's name."""
+        return {cell: robot.name for robot in self.failed for cell in robot.cells}
+
+    @property
+    def terrain_obstacles(self) -> frozenset[Cell]:
+        """The obstacles that are not failed robots: terrain, walls, boxes."""
+        return self.obstacles - self.failed_cells.keys() if self.failed else self.obstacles
+
+    @property
+    def open_apertures(self) -> tuple[Aperture, ...]:
+        """The apertures robots may enter by (not closed)."""
+        return tuple(a for a in self.apertures if not a.closed)
+
+    @property
+    def robot_count(self) -> int:
+        """The robots that can still work: outside, structure and in transit (failed ones not)."""
+        return self.robots + len(self.structure) + len(self.transit)
 
     @cached_property
     def anchors(self) -> frozenset[Cell]:
@@ -74,6 +129,23 @@ class Problem:
             return ()
         blocked = self.obstacles | self.anchors
         return tuple(c for c in neighbours(self.goal.reach) if self.inside(c) and c not in blocked)
+
+    def failed_goal(self) -> str | None:
+        """Why failed robots make the goal unreachable (they hold a goal cell, or every point next to it), or None."""
+        goal = self.goal
+        if not self.failed:
+            return None
+        for cell in goal.occupied:
+            if cell in self.failed_cells:
+                return f"goal cell {list(cell)} is held by failed robot {self.failed_cells[cell]}"
+        for pose in goal.poses:
+            for cell in pose.cells():
+                if cell in self.failed_cells:
+                    return f"goal robot {pose} overlaps failed robot {self.failed_cells[cell]} at {list(cell)}"
+        if goal.reach is not None and not self.reach_cells():
+            return (f"every point next to the reach target {list(goal.reach)} is blocked, by failed robots "
+                    + ", ".join(sorted({self.failed_cells[c] for c in neighbours(goal.reach) if c in self.failed_cells})))
+        return None
 
 
 def _cell(node: Node, what: str) -> Cell:
@@ -94,6 +166,68 @@ def _axis(node: Node) -> int:
 def _pose(node: Node, what: str) -> Pose:
     items = mapping(node, required=("at", "axis"), what=what)
     return Pose(_cell(items["at"], "at"), _axis(items["axis"]))
+
+
+def _aperture(node: Node) -> Aperture:
+    items = mapping(node, required=("at", "axis"), optional=("closed",), what="an aperture")
+    closed = boolean(items["closed"], "closed") if "closed" in items else False
+    return Aperture(Pose(_cell(items["at"], "at"), _axis(items["axis"])), closed)
+
+
+def _name(node: Node) -> str:
+    name = text(node, "a robot's name")
+    if not NAME.fullmatch(name):
+        raise node.fail(f"a robot's name is a lowercase letter, then letters, digits or '_' (64 at most), "
+                        f"not {quote(name)}")
+    if RESERVED_NAME.fullmatch(name):
+        raise node.fail(f"the robot name {quote(name)} is taken by the planning task's coordinates, counters or "
+                        "angles: choose another")
+    return name
+
+
+def _site_robots(items: dict[str, Node]) -> dict[str, list[tuple[Pose, str | None, Cell | None, Node]]]:
+    """The structure, transit and failed entries: pose, name if given, connector 1 if given, and the node."""
+    found: dict[str, list[tuple[Pose, str | None, Cell | None, Node]]] = {}
+    for kind in SITE_KINDS:
+        entries = []
+        for node in sequence(items[kind], kind) if kind in items else []:
+            optional = ("name", "connector1") if kind == "transit" else ("name",)
+            fields = mapping(node, required=("at", "axis"), optional=optional, what=f"a {kind} robot")
+            pose = Pose(_cell(fields["at"], "at"), _axis(fields["axis"]))
+            name = _name(fields["name"]) if "name" in fields else None
+            first = None
+            if "connector1" in fields:
+                first = _cell(fields["connector1"], "connector1")
+                if first not in (pose.cells()[0], pose.cells()[-1]):
+                    raise fields["connector1"].fail(f"connector1 {list(first)} is not an end of the robot at {pose}")
+            entries.append((pose, name, first, node))
+        found[kind] = entries
+    return found
+
+
+def _names(site: dict[str, list[tuple[Pose, str | None, Cell | None, Node]]]) -> dict[str, list[str]]:
+    """Every site robot's name: as given, or the kind's letter and the lowest number not yet taken."""
+    given: dict[str, Node] = {}
+    for kind in SITE_KINDS:
+        for _, name, _, node in site[kind]:
+            if name is not None:
+                if name in given:
+                    raise node.fail(f"two robots are named {quote(name)}")
+                given[name] = node
+    names: dict[str, list[str]] = {}
+    taken = set(given)
+    for kind in SITE_KINDS:
+        names[kind] = []
+        number = 0
+        for _, name, _, _ in site[kind]:
+            if name is None:
+                number += 1
+                while f"{DEFAULT_PREFIX[kind]}{number}" in taken:
+                    number += 1
+                name = f"{DEFAULT_PREFIX[kind]}{number}"
+                taken.add(name)
+            names[kind].append(name)
+    return names
 
 
 def _size(node: Node) -> tuple[int, int, int]:
@@ -175,18 +309,25 @@ def parse_problem(root: Node) -> Problem:
     robots = integer(items["robots"], "robots", minimum=0)
     limits.active().check("robots", robots, items["robots"].pos, "the number of robots")
     obstacles, terrain = _obstacles(items["obstacles"], size) if "obstacles" in items else (frozenset(), Terrain())
-    apertures = tuple(Aperture(_pose(n, "an aperture")) for n in sequence(items["apertures"], "apertures"))
-    structure_nodes = sequence(items["structure"], "structure") if "structure" in items else []
-    structure = tuple(_pose(n, "a structure robot") for n in structure_nodes)
+    apertures = tuple(_aperture(n) for n in sequence(items["apertures"], "apertures"))
+    site = _site_robots(items)
+    names = _names(site)
+    structure = tuple(pose for pose, _, _, _ in site["structure"])
+    transit = tuple(site_robot(n, pose, first) for n, (pose, _, first, _) in zip(names["transit"], site["transit"]))
+    failed = tuple(site_robot(n, pose) for n, (pose, _, _, _) in zip(names["failed"], site["failed"]))
     goal, shape = _goal(items["goal"], size)
-    problem = Problem(file, size, robots, apertures, obstacles, structure, goal, join([terrain, shape]))
-    _check_layout(problem, items, structure_nodes)
-    _check_powered(problem, structure_nodes)
+    failed_cells = frozenset(c for r in failed for c in r.cells)
+    problem = Problem(file, size, robots, apertures, obstacles | failed_cells, structure, goal, join([terrain, shape]),
+                      tuple(names["structure"]), transit, failed)
+    nodes = {kind: [entry[3] for entry in site[kind]] for kind in SITE_KINDS}
+    _check_layout(problem, items, nodes)
+    _check_powered(problem, nodes["structure"])
+    _check_grips(problem, nodes["transit"])
     _check_goal(problem, items["goal"])
     return problem
 
 
-def _check_layout(problem: Problem, items: dict[str, Node], structure_nodes: list[Node]) -> None:
+def _check_layout(problem: Problem, items: dict[str, Node], nodes: dict[str, list[Node]]) -> None:
     if not problem.apertures:
         raise items["apertures"].fail("a problem needs at least one aperture")
     taken: dict[Cell, str] = {}
@@ -207,51 +348,87 @@ def _check_layout(problem: Problem, items: dict[str, Node], structure_nodes: lis
             if cell in problem.obstacles:
                 raise node.fail(f"the aperture's rail meets an obstacle at {list(cell)}")
             taken[cell] = "an aperture's rail"
-    for pose, node in zip(problem.structure, structure_nodes):
-        for cell in pose.cells():
+    terrain = problem.terrain_obstacles
+    placed = [("structure", name, pose.cells()) for name, pose in zip(problem.structure_names, problem.structure)]
+    placed += [(kind, r.name, r.cells) for kind in ("transit", "failed") for r in getattr(problem, kind)]
+    for (kind, name, cells), node in zip(placed, nodes["structure"] + nodes["transit"] + nodes["failed"]):
+        label = f"{kind} robot {name} at {pose_of(cells)}"
+        for cell in cells:
             if not problem.inside(cell):
-                raise node.fail(f"robot {pose} reaches {list(cell)}, outside the grid {list(problem.size)}")
-            if cell in problem.obstacles:
-                raise node.fail(f"robot {pose} meets an obstacle at {list(cell)}")
+                raise node.fail(f"{label} reaches {list(cell)}, outside the grid {list(problem.size)}")
+            if cell in terrain:
+                raise node.fail(f"{label} meets an obstacle at {list(cell)}")
             if cell in taken:
-                raise node.fail(f"robot {pose} overlaps {taken[cell]} at {list(cell)}")
-            taken[cell] = f"robot {pose}"
+                raise node.fail(f"{label} overlaps {taken[cell]} at {list(cell)}")
+            taken[cell] = label
     for cell in problem.anchors:
         if problem.inside(cell) and cell in taken and taken[cell] != "an aperture's rail":
             raise items["apertures"].fail(f"an aperture's rail overlaps {taken[cell]}")
 
 
-def _check_powered(problem: Problem, structure_nodes: list[Node]) -> None:
-    """Refuse an initial structure that the simulator would find cut off from every powered rail."""
+def unpowered_structure(problem: Problem) -> tuple[int, str] | None:
+    """The first structure robot cut off from every powered rail (failed robots conduct none), with why, or None."""
     index = unpowered_bar(problem.anchors, [pose.cells() for pose in problem.structure])
-    if index is not None:
-        node = structure_nodes[index]
-        raise node.fail(f"robot {problem.structure[index]} is not connected to a powered rail, through other structure "
-                        "robots or directly (every robot must be, at all times)")
+    if index is None:
+        return None
+    name = problem.structure_names[index] if problem.structure_names else f"s{index + 1}"
+    return index, (f"structure robot {name} at {problem.structure[index]} is not connected to a powered rail, "
+                   "through other structure robots or directly (failed robots conduct no power; every robot "
+                   "must be connected at all times)")
+
+
+def ungripped_transit(problem: Problem) -> tuple[int, str] | None:
+    """The first transit robot touching no rail or structure connector (nothing would hold it), with why, or None."""
+    supported = problem.anchors | {c for pose in problem.structure for c in pose.cells()}
+    for index, robot in enumerate(problem.transit):
+        if not any(n in supported for c in robot.cells for n in neighbours(c)):
+            return index, (f"transit robot {robot.name} at {robot.pose} has nothing to grip: none of its connectors "
+                           "touches a rail or a structure connector (failed and transit robots hold no one)")
+    return None
+
+
+def site_conflict(problem: Problem) -> str | None:
+    """Why the site cannot stand as stated (the loader's checks on a problem built in memory), or None."""
+    for found in (unpowered_structure(problem), ungripped_transit(problem)):
+        if found is not None:
+            return found[1]
+    return None
+
+
+def _check_powered(problem: Problem, structure_nodes: list[Node]) -> None:
+    found = unpowered_structure(problem)
+    if found is not None:
+        raise structure_nodes[found[0]].fail(found[1])
+
+
+def _check_grips(problem: Problem, transit_nodes: list[Node]) -> None:
+    found = ungripped_transit(problem)
+    if found is not None:
+        raise transit_nodes[found[0]].fail(found[1])
 
 
 def _check_goal(problem: Problem, node: Node) -> None:
     """Refuse goals that no plan can reach, on which the simulator and the planning task would disagree."""
     goal = problem.goal
     items = node.value
-    if goal.reach is not None and not problem.reach_cells():
+    if goal.reach is not None and not problem.reach_cells() and problem.failed_goal() is None:
         raise items["reach"].fail(f"no point next to the reach target {list(goal.reach)} can hold a robot: "
                                   "each is outside the grid, an obstacle or an aperture's rail")
     occupied = items.get("occupied")
     cell_nodes = occupied.value if occupied is not None and isinstance(occupied.value, list) else None
     for index, cell in enumerate(goal.occupied):
-        why = problem.forbidden(cell)
+        why = problem.forbidden(cell) if cell not in problem.failed_cells else ""  # a failed robot: no plan, not bad input
         if why:
             where = cell_nodes[index] if cell_nodes is not None else occupied
             raise where.fail(f"goal cell {list(cell)} is {why}: a robot's connector can never be there")
-    robots = problem.robots + len(problem.structure)
+    robots = problem.robot_count
     if len(set(goal.occupied)) > ROBOT_LENGTH * robots:
         raise occupied.fail(f"{len(set(goal.occupied))} goal cells need more than the {robots} robots there are")
     pose_nodes = items["robots"].value if "robots" in items else []
     claimed: dict[Cell, Pose] = {}
     for pose, pose_node in zip(goal.poses, pose_nodes):
         for cell in pose.cells():
-            why = problem.forbidden(cell)
+            why = problem.forbidden(cell) if cell not in problem.failed_cells else ""
             if why:
                 raise pose_node.fail(f"goal robot {pose} reaches {list(cell)}, which is {why}")
             other = claimed.setdefault(cell, pose)

@@ -58,13 +58,28 @@ class StepError(Exception):
 
 
 def robot_names(count: int) -> tuple[str, ...]:
-    """The names of the robots waiting outside: r1, r2, ..."""
+    """The names of the robots waiting outside a site with no named robots: r1, r2, ..."""
     return tuple(f"r{i}" for i in range(1, count + 1))
 
 
+def outside_names(count: int, taken: set[str] | frozenset[str]) -> tuple[str, ...]:
+    """The names of the robots waiting outside: r1, r2, ..., skipping names the site's robots hold."""
+    names: list[str] = []
+    number = 0
+    while len(names) < count:
+        number += 1
+        if f"r{number}" not in taken:
+            names.append(f"r{number}")
+    return tuple(names)
+
+
 def initial_state(problem: Problem) -> State:
-    placed = tuple(Robot(f"s{i}", pose.cells(), True) for i, pose in enumerate(problem.structure, 1))
-    return State(placed, robot_names(problem.robots))
+    """The structure (s1... unless named), the robots in transit, and those outside (r1..., skipping taken names)."""
+    names = problem.structure_names or tuple(f"s{i}" for i in range(1, len(problem.structure) + 1))
+    placed = tuple(Robot(name, pose.cells(), True) for name, pose in zip(names, problem.structure))
+    placed += tuple(Robot(r.name, r.cells, False) for r in problem.transit)
+    taken = {r.name for r in placed} | {r.name for r in problem.failed}
+    return State(placed, outside_names(problem.robots, taken))
 
 
 def cell_text(cell: Cell) -> str:
@@ -82,8 +97,10 @@ def local_failure(problem: Problem, state: State, step: Step, occupancy: dict[Ce
 def _draw_failure(problem: Problem, state: State, step: Step) -> str | None:
     action = step.action
     if not any(a.pose.origin == action.origin and a.pose.axis == action.schema.aperture_axis
-               for a in problem.apertures):
-        return f"no aperture along {AXES[action.schema.aperture_axis]} at {cell_text(action.origin)}"
+               for a in problem.open_apertures):
+        closed = any(a.pose.origin == action.origin for a in problem.apertures)
+        return (f"the aperture at {cell_text(action.origin)} is closed" if closed else
+                f"no aperture along {AXES[action.schema.aperture_axis]} at {cell_text(action.origin)}")
     if not state.outside:
         return "no robot is left outside"
     if step.robot is not None and step.robot not in state.outside:
