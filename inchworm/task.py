@@ -26,6 +26,8 @@ from inchworm.simulator import Replay, replay
 
 if TYPE_CHECKING:
     from inchworm.compiler.reach import ReachMap
+    from inchworm.model.problem import Problem
+    from inchworm.planner.repair import Repair
     from inchworm.simulator.schedule import Schedule
 
 
@@ -104,6 +106,43 @@ class Task(CompiledTask):
         if not checked.ok:
             raise PlanRejected(checked, [s.label for s in found.steps], f"the {found.planner} planner's plan")
         return PlanResult(tuple(found.steps), checked.states, time.monotonic() - start, found.planner, found.detail)
+
+    def timed_steps(self, plan: PlanLike, at: int) -> tuple[list[Step], int]:
+        """The plan's steps and how many of them come before ``at``: steps, or time steps of a schedule file."""
+        from inchworm.simulator.schedule_file import is_schedule_file, read_schedule
+
+        if isinstance(plan, (str, Path)) and Path(plan).is_file() and is_schedule_file(plan):
+            layers = read_schedule(plan, self.reader(), self.variant.name).layers
+            if not 0 <= at <= len(layers):
+                from inchworm.errors import InputError, Position
+
+                raise InputError(Position("<--at>", 1, 1), f"time step {at} is past the schedule: it has "
+                                                           f"{len(layers)} time steps (use 0 to {len(layers)})")
+            return [s for layer in layers for s in layer], sum(len(layer) for layer in layers[:at])
+        return self.steps(plan), at
+
+    def state_at(self, plan: PlanLike, at: int, path: str = "") -> Problem:
+        """The site after step ``at`` of a plan (after time step ``at`` of a schedule file), as a problem."""
+        from inchworm.planner.repair import state_at
+
+        steps, count = self.timed_steps(plan, at)
+        return state_at(self, steps, count, path)
+
+    def at_site(self, site: Problem) -> Task:
+        """The same actions and variant on another site (``state_at``'s or a repair's)."""
+        return replace(self, problem=site)
+
+    def repair(self, plan: PlanLike, at: int, fail: Sequence[str] = (), fail_at: Sequence[tuple[int, int, int]] = (),
+               jam: Sequence[int | str] = (), planner: str = DEFAULT_PLANNER, time_limit: float | None = None,
+               options: PlanOptions | None = None, **more) -> Repair:
+        """Apply faults after step ``at`` (robots by name or cell, apertures by number or 'x,y,z') and plan
+        the rest; raises NoPlanError with the reason when no repair exists (docs/repair.md)."""
+        from inchworm.planner.repair import Faults, repair
+
+        if options is None:
+            options = PlanOptions(planner=planner, time_limit=time_limit, **more)
+        steps, count = self.timed_steps(plan, at)
+        return repair(self, steps, count, Faults(tuple(fail), tuple(fail_at), tuple(jam)), options)
 
     def view(self, result: PlanLike | None = None, **options):
         """Show the problem (and a plan's states) in meshcat; in Jupyter the returned viewer shows inline."""

@@ -261,6 +261,38 @@ def _add_task_commands(commands) -> None:
     stats.set_defaults(run=cmd_stats)
 
 
+def _add_site(commands) -> None:
+    """``state`` and ``repair``: the site part-way through a plan, and the rest of the build after faults."""
+    from inchworm.cli.site import cell_option, cmd_repair, cmd_state, step_number
+
+    state = commands.add_parser("state", help="the site after step K of a plan (time step K of a schedule), "
+                                              "as a problem file")
+    _add_common(state)
+    state.add_argument("plan", metavar="PLAN|SCHEDULE.json")
+    state.add_argument("--at", type=step_number, required=True, metavar="K")
+    state.add_argument("-o", "--output", default=None, metavar="SITE.yaml", help="default: stdout")
+    state.set_defaults(run=cmd_state)
+
+    repair = commands.add_parser("repair", help="apply faults after step K and plan the rest of the build "
+                                                "(docs/repair.md)")
+    _add_common(repair)
+    repair.add_argument("plan", metavar="PLAN|SCHEDULE.json")
+    repair.add_argument("--at", type=step_number, required=True, metavar="K")
+    repair.add_argument("--fail", action="append", default=[], metavar="ROBOT",
+                        help="a robot (named as in the schedule's timelines) dies where it stands; repeatable")
+    repair.add_argument("--fail-at", type=cell_option, action="append", default=[], metavar="X,Y,Z",
+                        help="the robot holding this cell dies; repeatable")
+    repair.add_argument("--jam", action="append", default=[], metavar="APERTURE",
+                        help="an aperture (its number from 1, or X,Y,Z of its pose) closes; repeatable")
+    repair.add_argument("--planner", choices=sorted(PLANNERS), default=DEFAULT_PLANNER)
+    repair.add_argument("--time-limit", type=seconds, default=None, metavar="S")
+    repair.add_argument("--memory-limit", type=megabytes, default=None, metavar="MB")
+    repair.add_argument("-q", "--quiet", action="store_true", help="no progress line on a terminal")
+    repair.add_argument("-o", "--output", type=output_dir, default="inchworm-repair", metavar="OUTDIR")
+    repair.add_argument("--schedule", action="store_true", help="also write OUTDIR/schedule.json")
+    repair.set_defaults(run=cmd_repair)
+
+
 def _add_actions(commands) -> None:
     """``actions list|draw|view|check|test``: the tools for authors of packs."""
     actions = commands.add_parser("actions", help="list the actions of packs")
@@ -340,6 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     _add_plan(commands)
     _add_task_commands(commands)
+    _add_site(commands)
     _add_actions(commands)
     _add_views(commands)
     _add_sweep(commands)

@@ -49,6 +49,14 @@ def sub(a: Cell, b: Cell) -> Cell:
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
+def parse_cell(text: str) -> Cell | None:
+    """``X,Y,Z`` as typed on a command line (three whole numbers), or None."""
+    parts = text.replace(" ", "").split(",")
+    if len(parts) != 3 or not all(p.lstrip("-").isdigit() and len(p) < 12 for p in parts):
+        return None
+    return (int(parts[0]), int(parts[1]), int(parts[2]))
+
+
 def neighbours(cell: Cell) -> list[Cell]:
     return [add(cell, d.vector) for d in DIRECTIONS]
 

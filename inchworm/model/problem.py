@@ -142,6 +142,14 @@ class Problem:
             for cell in pose.cells():
                 if cell in self.failed_cells:
                     return f"goal robot {pose} overlaps failed robot {self.failed_cells[cell]} at {list(cell)}"
+        lost = ", ".join(r.name for r in self.failed)
+        needed = len(set(goal.poses))
+        if needed > self.robot_count:
+            return (f"the goal needs {needed} robots at its poses, and {self.robot_count} are left "
+                    f"(structure, in transit and outside) after failed robots {lost}")
+        if len(set(goal.occupied)) > ROBOT_LENGTH * self.robot_count:
+            return (f"the goal's {len(set(goal.occupied))} cells need more than the {self.robot_count} robots left "
+                    f"after failed robots {lost}")
         if goal.reach is not None and not self.reach_cells():
             return (f"every point next to the reach target {list(goal.reach)} is blocked, by failed robots "
                     + ", ".join(sorted({self.failed_cells[c] for c in neighbours(goal.reach) if c in self.failed_cells})))
@@ -331,11 +339,12 @@ def _check_layout(problem: Problem, items: dict[str, Node], nodes: dict[str, lis
     if not problem.apertures:
         raise items["apertures"].fail("a problem needs at least one aperture")
     taken: dict[Cell, str] = {}
+    terrain = problem.terrain_obstacles
     for aperture, node in zip(problem.apertures, sequence(items["apertures"], "apertures")):
         for cell in aperture.pose.cells():
             if not problem.inside(cell):
                 raise node.fail(f"the aperture pose reaches {list(cell)}, outside the grid {list(problem.size)}")
-            if cell in problem.obstacles:
+            if cell in terrain:
                 raise node.fail(f"the aperture pose meets an obstacle at {list(cell)}")
             if cell in problem.anchors:
                 raise node.fail(f"the aperture pose lies on an aperture's rail at {list(cell)}")
@@ -345,10 +354,9 @@ def _check_layout(problem: Problem, items: dict[str, Node], nodes: dict[str, lis
                     f"the aperture's rail would lie at {list(cell)}, outside the grid: robots enter lying on a "
                     "powered rail one cell below the aperture pose, so raise the aperture by one"
                 )
-            if cell in problem.obstacles:
+            if cell in terrain:
                 raise node.fail(f"the aperture's rail meets an obstacle at {list(cell)}")
             taken[cell] = "an aperture's rail"
-    terrain = problem.terrain_obstacles
     placed = [("structure", name, pose.cells()) for name, pose in zip(problem.structure_names, problem.structure)]
     placed += [(kind, r.name, r.cells) for kind in ("transit", "failed") for r in getattr(problem, kind)]
     for (kind, name, cells), node in zip(placed, nodes["structure"] + nodes["transit"] + nodes["failed"]):

@@ -43,15 +43,31 @@ def _pose(pose: Pose) -> str:
     return f"at: {_list(pose.origin)}, axis: {AXES[pose.axis]}"
 
 
-def _runs(cells: Collection[Cell]) -> list[tuple[Cell, Cell]]:
-    """The cells as boxes: maximal runs along x in each row, so a wall or a floor stays a few lines."""
-    runs: list[tuple[Cell, Cell]] = []
-    for cell in sorted(cells, key=lambda c: (c[2], c[1], c[0])):
-        if runs and runs[-1][1] == (cell[0] - 1, cell[1], cell[2]):
-            runs[-1] = (runs[-1][0], cell)
-        else:
-            runs.append((cell, cell))
-    return runs
+Box = tuple[Cell, Cell]
+
+
+def _merge(boxes: list[Box], axis: int) -> list[Box]:
+    """Join boxes that differ only by being next to each other along ``axis``."""
+    others = [a for a in range(3) if a != axis]
+    key = lambda b: tuple(b[k][a] for a in others for k in (0, 1)) + (b[0][axis],)  # noqa: E731
+    merged: list[Box] = []
+    for low, high in sorted(boxes, key=key):
+        if merged:
+            last_low, last_high = merged[-1]
+            if all(last_low[a] == low[a] and last_high[a] == high[a] for a in others) and \
+                    last_high[axis] + 1 == low[axis]:
+                merged[-1] = (last_low, high)
+                continue
+        merged.append((low, high))
+    return merged
+
+
+def boxes(cells: Collection[Cell]) -> list[Box]:
+    """The cells as inclusive boxes (runs along x, joined along y, then z), so a wall stays a few lines."""
+    found: list[Box] = [(c, c) for c in cells]
+    for axis in range(3):
+        found = _merge(found, axis)
+    return sorted(found)
 
 
 def site_text(problem: Problem, comment: str = "") -> str:
@@ -63,7 +79,7 @@ def site_text(problem: Problem, comment: str = "") -> str:
     obstacles = problem.terrain_obstacles
     if obstacles:
         lines.append("obstacles:")
-        lines += [f"  - {{box: {{min: {_list(low)}, max: {_list(high)}}}}}" for low, high in _runs(obstacles)]
+        lines += [f"  - {{box: {{min: {_list(low)}, max: {_list(high)}}}}}" for low, high in boxes(obstacles)]
     names = problem.structure_names or tuple(f"s{i}" for i in range(1, len(problem.structure) + 1))
     for kind, robots in (("structure", [(n, pose, None) for n, pose in zip(names, problem.structure)]),
                          ("transit", [(r.name, r.pose, r.cells[0]) for r in problem.transit]),

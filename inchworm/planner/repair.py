@@ -1,0 +1,200 @@
+"""Sites part-way through a plan, and repairs: the rest of the build from where the site is after faults.
+
+A repair replays the plan's first K steps, applies the faults (robots that die where they
+stand, apertures that jam), then keeps what it can of the plan's remaining steps: every
+step whose robot is still sound and that the simulator still accepts, in plan order, while
+the steps of a robot that failed, or whose step was refused, are dropped with the rest of
+that robot's steps. The planner then completes the build from the state the kept steps
+leave. When that fails, it plans from the site itself (nothing kept). docs/repair.md.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from inchworm.compiler.task import CompiledTask
+from inchworm.errors import InchwormError, InputError, LimitError, NoPlanError, PlanRejected, Position
+from inchworm.model.geometry import Cell, parse_cell
+from inchworm.model.problem import Problem, site_conflict
+from inchworm.model.site import site_after
+from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state
+from inchworm.planner import find_plan
+from inchworm.planner.base import PlanOptions
+from inchworm.simulator.lattice import apply, replay
+
+
+@dataclass(frozen=True)
+class Faults:
+    """What went wrong after step K: robots that died (by name, or by a cell they hold) and apertures jammed."""
+
+    fail: tuple[str, ...] = ()
+    fail_at: tuple[Cell, ...] = ()
+    jam: tuple[int | str, ...] = ()  # an aperture's 1-based number in the problem file, or its 'x,y,z'
+
+
+@dataclass(frozen=True)
+class Repair:
+    """A repaired build: the site after step K with the faults, and a plan valid from it."""
+
+    site: Problem
+    at: int
+    failed: tuple[str, ...]  # the robots lost
+    jammed: tuple[int, ...]  # 0-based aperture indices closed by the faults
+    steps: tuple[Step, ...]
+    states: tuple[State, ...]
+    kept: int  # the plan's own steps kept, in order
+    replanned: int  # steps the planner added after them
+    seconds: float
+    planner: str  # who planned the rest ("" when the kept steps reach the goal)
+    detail: str = ""
+
+    def summary(self) -> str:
+        """What changed, in one line."""
+        lost = ", ".join(self.failed) if self.failed else "none"
+        jammed = f", apertures closed: {', '.join(str(j + 1) for j in self.jammed)}" if self.jammed else ""
+        how = f", the rest by {self.detail}" if self.planner else ""
+        return (f"repair after step {self.at}: {self.kept} steps kept, {self.replanned} replanned, "
+                f"robots lost: {lost}{jammed} ({len(self.steps)} steps in {self.seconds:.2f} s{how})")
+
+
+def _where(option: str) -> Position:
+    return Position(f"<{option}>", 1, 1)
+
+
+def states_until(task: CompiledTask, steps: Sequence[Step], at: int, option: str = "--at") -> tuple[State, ...]:
+    """The states before and after each of the first ``at`` steps; refuses a step past the plan or a bad step."""
+    if not 0 <= at <= len(steps):
+        raise InputError(_where(option), f"step {at} is past the plan: it has {len(steps)} steps (use 0 to "
+                                         f"{len(steps)})")
+    checked = replay(task.problem, list(steps[:at]), require_goal=False)
+    if not checked.ok:
+        raise PlanRejected(checked, [s.label for s in steps], "the plan")
+    return checked.states
+
+
+def state_at(task: CompiledTask, steps: Sequence[Step], at: int, path: str = "") -> Problem:
+    """The site after the first ``at`` steps, as a problem whose start it is (every robot named)."""
+    return site_after(task.problem, states_until(task, steps, at)[-1], path=path or f"<site after step {at}>")
+
+
+def _jammed(problem: Problem, jam: Sequence[int | str]) -> tuple[int, ...]:
+    indices = []
+    for given in jam:
+        text = str(given)
+        parts = text.replace(" ", "").split(",")
+        if len(parts) == 1 and parts[0].isdigit():
+            number = int(parts[0])
+            if not 1 <= number <= len(problem.apertures):
+                raise InputError(_where("--jam"), f"there is no aperture {number}: the problem has "
+                                                  f"{len(problem.apertures)} (number them from 1, or give x,y,z)")
+            indices.append(number - 1)
+            continue
+        cell = parse_cell(text)
+        if cell is None:
+            raise InputError(_where("--jam"), f"expected an aperture's number or its cell X,Y,Z, not {text!r}")
+        found = [i for i, a in enumerate(problem.apertures) if a.pose.origin == cell]
+        if not found:
+            known = ", ".join(cell_text(a.pose.origin) for a in problem.apertures)
+            raise InputError(_where("--jam"), f"no aperture is at {cell_text(cell)} (apertures at {known})")
+        indices.append(found[0])
+    for index in indices:
+        if problem.apertures[index].closed:
+            raise InputError(_where("--jam"), f"aperture {index + 1} at {cell_text(problem.apertures[index].pose.origin)}"
+                                              " is closed already")
+    return tuple(dict.fromkeys(indices))
+
+
+def _failed(state: State, faults: Faults, at: int) -> tuple[str, ...]:
+    """The names of the robots that fail, checked against the state after step ``at``."""
+    on_site = {r.name for r in state.robots}
+    names = []
+    for name in faults.fail:
+        if name not in on_site:
+            where = "is waiting outside" if name in state.outside else "is not a robot of this plan"
+            known = ", ".join(sorted(on_site)) or "none"
+            raise InputError(_where("--fail"), f"robot {name!r} {where} after step {at}: only robots on the "
+                                               f"lattice can fail (there: {known})")
+        names.append(name)
+    occupancy = state.occupancy()
+    for cell in faults.fail_at:
+        robot = occupancy.get(cell)
+        if robot is None:
+            raise InputError(_where("--fail-at"), f"no robot holds {cell_text(cell)} after step {at}")
+        names.append(robot.name)
+    return tuple(dict.fromkeys(names))
+
+
+def site_with_faults(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults
+                     ) -> tuple[Problem, tuple[State, ...], tuple[str, ...], tuple[int, ...]]:
+    """The site after step ``at`` with the faults applied, the states up to it, the robots lost and apertures jammed."""
+    states = states_until(task, steps, at)
+    failed = _failed(states[-1], faults, at)
+    jammed = _jammed(task.problem, faults.jam)
+    site = site_after(task.problem, states[-1], failed, jammed, path=f"<site after step {at}>")
+    return site, states, failed, jammed
+
+
+def _robot_of(state: State, step: Step) -> str:
+    """The robot that takes ``step`` in ``state``: the mover, or the robot that enters."""
+    if step.action.schema.draws_robot:
+        return step.robot if step.robot is not None else (state.outside[0] if state.outside else "")
+    robot = state.occupancy().get(step.action.before[0])
+    return robot.name if robot is not None else ""
+
+
+def keep_steps(task: CompiledTask, steps: Sequence[Step], at: int, site: Problem) -> tuple[list[Step], list[State]]:
+    """The plan's steps after ``at`` that still apply on the site, in order; a robot's steps stop at its first refusal."""
+    original = replay(task.problem, list(steps), require_goal=False).states
+    dropped = {r.name for r in site.failed}
+    state = initial_state(site)
+    kept: list[Step] = []
+    states = [state]
+    for number in range(at, len(steps)):
+        step = steps[number]
+        robot = _robot_of(original[number], step) if number < len(original) else ""
+        if not robot or robot in dropped:
+            continue
+        try:
+            state = apply(site, state, step)
+        except StepError:
+            dropped.add(robot)
+            continue
+        kept.append(step)
+        states.append(state)
+    return kept, states
+
+
+def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, options: PlanOptions) -> Repair:
+    """Apply the faults after step ``at`` and plan the rest of the build; raises NoPlanError with the reason."""
+    start = time.monotonic()
+    options = options if options.started is not None else replace(options, started=start)
+    site, _, failed, jammed = site_with_faults(task, steps, at, faults)
+    conflict = site_conflict(site)
+    if conflict is not None:
+        raise NoPlanError(f"no repair: after the faults, {conflict}")
+    kept, states = keep_steps(task, steps, at, site)
+    attempts = [(kept, states)] + ([([], [initial_state(site)])] if kept else [])
+    failure: InchwormError | None = None
+    for prefix, prefix_states in attempts:
+        if goal_reached(site, prefix_states[-1]):
+            return Repair(site, at, failed, jammed, tuple(prefix), tuple(prefix_states), len(prefix), 0,
+                          time.monotonic() - start, "")
+        rest = replace(task, problem=site_after(site, prefix_states[-1], path=site.path))
+        try:
+            found = find_plan(rest, options)
+        except (NoPlanError, LimitError) as error:
+            failure = error
+            if isinstance(error, LimitError) or not prefix:
+                break
+            continue
+        plan = tuple(prefix) + tuple(found.steps)
+        checked = replay(site, list(plan))
+        if not checked.ok:
+            raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({found.planner})")
+        return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(found.steps),
+                      time.monotonic() - start, found.planner, found.detail)
+    if isinstance(failure, NoPlanError):
+        raise NoPlanError(f"no repair after step {at}: {failure}", failure.proof)
+    raise failure or LimitError("no repair: no time was left to plan")
