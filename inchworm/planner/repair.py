@@ -4,8 +4,11 @@ A repair replays the plan's first K steps, applies the faults (robots that die w
 stand, apertures that jam), then keeps what it can of the plan's remaining steps: every
 step whose robot is still sound and that the simulator still accepts, in plan order, while
 the steps of a robot that failed, or whose step was refused, are dropped with the rest of
-that robot's steps. The planner then completes the build from the state the kept steps
-leave. When that fails, it plans from the site itself (nothing kept). docs/repair.md.
+that robot's steps. The robots dropped leave their places in the build empty: each is
+**redelivered**, in the plan's order, by a robot still in transit or a new one from
+outside, along a shortest transit path to the same cells. When a place cannot be reached
+that way, the planner completes the build from the state the kept steps leave, and when
+that fails, it plans from the site itself (nothing kept). docs/repair.md.
 """
 
 from __future__ import annotations
@@ -16,10 +19,10 @@ from dataclasses import dataclass, replace
 
 from inchworm.compiler.task import CompiledTask
 from inchworm.errors import InchwormError, InputError, LimitError, NoPlanError, PlanRejected, Position
-from inchworm.model.geometry import Cell, parse_cell
+from inchworm.model.geometry import Cell, Pose, parse_cell, pose_of
 from inchworm.model.problem import Problem, site_conflict
 from inchworm.model.site import site_after
-from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state
+from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state, successor
 from inchworm.planner import find_plan
 from inchworm.planner.base import PlanOptions
 from inchworm.simulator.lattice import apply, replay
@@ -144,7 +147,16 @@ def _robot_of(state: State, step: Step) -> str:
     return robot.name if robot is not None else ""
 
 
-def keep_steps(task: CompiledTask, steps: Sequence[Step], at: int, site: Problem) -> tuple[list[Step], list[State]]:
+@dataclass(frozen=True)
+class Kept:
+    """The plan's steps kept from the site, the states they pass through, and the places the dropped robots leave."""
+
+    steps: tuple[Step, ...]
+    states: tuple[State, ...]
+    places: tuple[tuple[tuple[Cell, ...], bool], ...]  # each dropped robot's final cells and whether structure
+
+
+def keep_steps(task: CompiledTask, steps: Sequence[Step], at: int, site: Problem) -> Kept:
     """The plan's steps after ``at`` that still apply on the site, in order; a robot's steps stop at its first refusal."""
     original = replay(task.problem, list(steps), require_goal=False).states
     dropped = {r.name for r in site.failed}
@@ -163,7 +175,96 @@ def keep_steps(task: CompiledTask, steps: Sequence[Step], at: int, site: Problem
             continue
         kept.append(step)
         states.append(state)
-    return kept, states
+    return Kept(tuple(kept), tuple(states), _places(original, dropped))
+
+
+def _places(original: Sequence[State], dropped: set[str]) -> tuple[tuple[tuple[Cell, ...], bool], ...]:
+    """Where the dropped robots stand at the end of the plan, in the order they got there."""
+    final = {r.name: r for r in original[-1].robots}
+    arrival: dict[str, int] = {}
+    for number in range(1, len(original)):
+        before = {r.name: r.cells for r in original[number - 1].robots}
+        for robot in original[number].robots:
+            if robot.name in dropped and before.get(robot.name) != robot.cells:
+                arrival[robot.name] = number
+    order = sorted((n for n in arrival if n in final), key=arrival.__getitem__)
+    return tuple((final[n].cells, final[n].structure) for n in order)
+
+
+def redeliver(task: CompiledTask, site: Problem, state: State, places: Sequence[tuple[tuple[Cell, ...], bool]]
+              ) -> list[Step] | None:
+    """A robot for each place in turn, along a shortest transit path: one waiting in transit on the site (not on
+    a goal pose) when one reaches the place, else one from outside. None when some place cannot be reached."""
+    from inchworm.compiler.naming import name_steps
+    from inchworm.model.grounding import build_schemas, canonical_schemas
+    from inchworm.planner.assembly.transit import Moves
+
+    moves = Moves.of(site, canonical_schemas(build_schemas(task.specs)))
+    goal_poses = set(site.goal.poses)
+    actions: list = []
+    current = state
+    for cells, structure in places:
+        delivery = _delivery(site, moves, current, cells, structure, goal_poses)
+        if delivery is None:
+            return None
+        for action in delivery:
+            current = successor(site, current, Step(action))
+        actions += delivery
+    return name_steps(task.actions, task.variant, site_after(site, state, path=site.path), actions)
+
+
+def _delivery(site: Problem, moves, state: State, cells: tuple[Cell, ...], structure: bool, goal_poses: set[Pose]
+              ) -> list | None:
+    """The shortest trip that puts a robot on ``cells`` (as structure, or parked there), or None."""
+    from inchworm.planner.assembly.transit import applies, carrying, lifted, paths_from, shortest_paths
+
+    occupancy = state.occupancy()
+    if any(c in occupancy or site.forbidden(c) for c in cells):
+        return None
+    target = pose_of(cells)
+    finals = _placing(moves, cells) if structure else []
+    sources = [r for r in state.robots if not r.structure and r.pose not in goal_poses] + [None]
+    best: list | None = None
+    for robot in sources:
+        if robot is None and not state.outside:
+            continue
+        with lifted(occupancy, robot) as view:
+            paths = shortest_paths(site, moves, view) if robot is None else paths_from(site, moves, view, robot.pose)
+            if not structure:
+                trip = paths.path(target) if target in paths.depth else None
+            else:
+                trip = None
+                for action in finals:
+                    start = pose_of(action.before) if action.before else None
+                    if start is None:
+                        if robot is None and applies(site, action, view):
+                            trip = [action]
+                    elif start in paths.depth:
+                        with carrying(start, view) as carried:
+                            if applies(site, action, carried):
+                                candidate = paths.path(start) + [action]
+                                trip = candidate if trip is None or len(candidate) < len(trip) else trip
+            if trip is not None and (best is None or len(trip) < len(best)):
+                best = trip
+        if best is not None and robot is not None:
+            break  # a robot already on site is used before a new one
+    return best
+
+
+def _placing(moves, cells: tuple[Cell, ...]) -> list:
+    """Every ground placement (an insertion that places, or a move that places) whose mover ends on ``cells``."""
+    from inchworm.model.grounding import GroundAction
+
+    wanted = sorted(cells)
+    found = [a for a in moves.insertions if a.schema.becomes_structure and sorted(a.after) == wanted]
+    for schemas in moves.placements:
+        for schema in schemas:
+            offsets = sorted(schema.after)
+            origin = tuple(wanted[0][i] - offsets[0][i] for i in range(3))
+            action = GroundAction(schema, origin)
+            if sorted(action.after) == wanted:
+                found.append(action)
+    return found
 
 
 def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, options: PlanOptions) -> Repair:
@@ -174,14 +275,27 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
     conflict = site_conflict(site)
     if conflict is not None:
         raise NoPlanError(f"no repair: after the faults, {conflict}")
-    kept, states = keep_steps(task, steps, at, site)
-    attempts = [(kept, states)] + ([([], [initial_state(site)])] if kept else [])
+    kept = keep_steps(task, steps, at, site)
+
+    def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "") -> Repair:
+        plan = tuple(prefix) + tuple(more)
+        checked = replay(site, list(plan))
+        if not checked.ok:
+            raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({planner or 'kept steps'})")
+        return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(more),
+                      time.monotonic() - start, planner, detail)
+
+    if goal_reached(site, kept.states[-1]):
+        return done(kept.steps, (), "")
+    if kept.places:
+        more = redeliver(task, site, kept.states[-1], kept.places)
+        if more is not None and goal_reached(site, replay(site, list(kept.steps) + more, require_goal=False).states[-1]):
+            return done(kept.steps, more, "redelivery",
+                        f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s")
+    attempts = [(kept.steps, kept.states[-1])] + ([((), initial_state(site))] if kept.steps else [])
     failure: InchwormError | None = None
-    for prefix, prefix_states in attempts:
-        if goal_reached(site, prefix_states[-1]):
-            return Repair(site, at, failed, jammed, tuple(prefix), tuple(prefix_states), len(prefix), 0,
-                          time.monotonic() - start, "")
-        rest = replace(task, problem=site_after(site, prefix_states[-1], path=site.path))
+    for prefix, state in attempts:
+        rest = replace(task, problem=site_after(site, state, path=site.path))
         try:
             found = find_plan(rest, options)
         except (NoPlanError, LimitError) as error:
@@ -189,12 +303,7 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
             if isinstance(error, LimitError) or not prefix:
                 break
             continue
-        plan = tuple(prefix) + tuple(found.steps)
-        checked = replay(site, list(plan))
-        if not checked.ok:
-            raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({found.planner})")
-        return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(found.steps),
-                      time.monotonic() - start, found.planner, found.detail)
+        return done(prefix, found.steps, found.planner, found.detail)
     if isinstance(failure, NoPlanError):
         raise NoPlanError(f"no repair after step {at}: {failure}", failure.proof)
     raise failure or LimitError("no repair: no time was left to plan")
