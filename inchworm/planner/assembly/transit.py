@@ -3,7 +3,9 @@
 The transit graph of a structure has a node per pose a transit robot may lie at and an
 edge per ground transit action whose local preconditions hold there, checked by the
 simulator's ``local_failure`` (the one semantics). Insertions at the apertures are its
-sources, so a breadth-first search gives every pose's shortest path from outside.
+sources, so a breadth-first search gives every pose's shortest path from outside; a robot
+already in transit on the site is searched from its own pose instead, over the structure
+without its own cells.
 """
 
 from __future__ import annotations
@@ -60,6 +62,22 @@ def held(problem: Problem, schema: Schema, origin: Cell, occupancy: Mapping[Cell
 
 
 @contextmanager
+def lifted(occupancy: dict[Cell, Robot], robot: Robot | None) -> Iterator[dict[Cell, Robot]]:
+    """``occupancy`` without ``robot`` (None: unchanged) for the block's duration, restored in its order."""
+    if robot is None:
+        yield occupancy
+        return
+    saved = dict(occupancy)
+    for cell in robot.cells:
+        del occupancy[cell]
+    try:
+        yield occupancy
+    finally:
+        occupancy.clear()
+        occupancy.update(saved)
+
+
+@contextmanager
 def lying(occupancy: dict[Cell, Robot], robot: Robot) -> Iterator[dict[Cell, Robot]]:
     """``occupancy`` with ``robot`` added for the block's duration (its cells must be empty)."""
     for cell in robot.cells:
@@ -78,10 +96,11 @@ def carrying(pose: Pose, occupancy: dict[Cell, Robot]) -> AbstractContextManager
 
 @dataclass(frozen=True)
 class Paths:
-    """Shortest transit paths from outside: how each reachable pose was first reached."""
+    """Shortest transit paths from outside (or from ``start``, a robot's pose): how each pose was first reached."""
 
     parent: dict[Pose, tuple[Pose | None, GroundAction]]  # an insertion's pose has no parent pose
-    depth: dict[Pose, int]  # steps from outside, the insertion included
+    depth: dict[Pose, int]  # steps from outside, the insertion included (from ``start``: its moves)
+    start: Pose | None = None  # None: robots come from outside
 
     def poses(self) -> Iterator[Pose]:
         """Reachable poses, nearest first."""
@@ -90,7 +109,7 @@ class Paths:
     def path(self, pose: Pose) -> list[GroundAction]:
         actions: list[GroundAction] = []
         current: Pose | None = pose
-        while current is not None:
+        while current is not None and current != self.start:
             previous, action = self.parent[current]
             actions.append(action)
             current = previous
@@ -154,12 +173,21 @@ def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot])
     return Paths(parent, depth)
 
 
-def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
+def paths_from(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], start: Pose) -> Paths:
+    """Breadth-first from a robot lying at ``start`` (not in ``occupancy``) over the robots in ``occupancy``."""
+    parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
+    depth = {start: 0}
+    _explore(problem, moves, occupancy, deque([start]), depth, parent)
+    return Paths(parent, depth, start)
+
+
+def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], start: Pose | None = None
                   ) -> tuple[list[GroundAction], dict[Pose, list[GroundAction]]]:
-    """The whole transit graph: the insertions a robot can make now, and the moves out of every pose they lead to."""
-    starts = entries(problem, moves, occupancy)
+    """The whole transit graph: the insertions a robot can make now, and the moves out of every pose they lead
+    to; from ``start`` (a robot lying there, not in ``occupancy``) no insertion, the moves out of what it reaches."""
+    starts = entries(problem, moves, occupancy) if start is None else []
     edges: dict[Pose, list[GroundAction]] = {}
-    queue = deque(pose_of(a.after) for a in starts)
+    queue = deque(pose_of(a.after) for a in starts) if start is None else deque([start])
     while queue:
         pose = queue.popleft()
         if pose not in edges:
@@ -170,9 +198,11 @@ def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]
 
 def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cell, Robot]
                ) -> Iterator[tuple[Pose | None, GroundAction]]:
-    """Every placement a robot delivered along ``paths`` can make: (the pose it makes it from, the action)."""
-    for action in moves.insertions:
-        if action.schema.becomes_structure and applies(problem, action, occupancy):
-            yield None, action
+    """Every placement a robot delivered along ``paths`` can make: (the pose it makes it from, the action);
+    straight from outside too when ``paths`` start there."""
+    if paths.start is None:
+        for action in moves.insertions:
+            if action.schema.becomes_structure and applies(problem, action, occupancy):
+                yield None, action
     for pose in paths.poses():
         yield from ((pose, action) for action in _applicable(problem, moves.placements[pose.axis], pose, occupancy))
