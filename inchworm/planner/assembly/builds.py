@@ -1,16 +1,17 @@
 """The search's nodes: a structure as it stands between deliveries, and the structures one more makes.
 
-A node is the set of robots that stand still (structure, and transit robots parked on a
-goal). Its successors deliver one more robot: inserted at an aperture, carried along a
-shortest transit path, then placed as structure or parked where the goal wants it. Each
-node carries what the heuristic reads: the goal parts still missing, the distances from
-what transit robots reach to every goal group, and the scaffold still needed
-(``goals.Chains``). ``order`` searches over them.
+A node is the set of robots that stand still (structure, transit robots parked on a
+goal, and the site's robots in transit that have not moved yet: they ``wait``). Its
+successors deliver one more robot: inserted at an aperture, or a waiting robot from where
+it lies, carried along a shortest transit path, then placed as structure or parked where
+the goal wants it. Each node carries what the heuristic reads: the goal parts still
+missing, the distances from what transit robots reach to every goal group, and the
+scaffold still needed (``goals.Chains``). ``order`` searches over them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -20,21 +21,27 @@ from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
-from inchworm.planner.assembly.transit import Moves, Paths, placements, shortest_paths
+from inchworm.planner.assembly.transit import Moves, Paths, paths_from, placements, shortest_paths
 from inchworm.model.state import Robot, State, initial_state
+
+
+Key = frozenset[tuple[Pose, bool | None]]  # each standing robot's pose and whether it is structure (None: waiting)
 
 
 @dataclass(frozen=True)
 class Delivery:
-    """One robot's trip: its transit moves (the insertion first), then ``last`` (None: it parks)."""
+    """One robot's trip: its transit moves (the insertion first, unless it was waiting), then ``last``
+    (None: it parks)."""
 
     trip: tuple[GroundAction, ...] = ()
     last: GroundAction | None = None
+    waited: Robot | None = None  # the waiting robot it moves; None: a robot from outside
 
     @staticmethod
-    def along(paths: Paths, pose: Pose | None, last: GroundAction | None = None) -> Delivery:
+    def along(paths: Paths, pose: Pose | None, last: GroundAction | None = None,
+              waited: Robot | None = None) -> Delivery:
         """The trip to ``pose`` (None: placed straight from outside); the paths themselves are not kept."""
-        return Delivery(tuple(paths.path(pose)) if pose is not None else (), last)
+        return Delivery(tuple(paths.path(pose)) if pose is not None else (), last, waited)
 
     @property
     def length(self) -> int:
@@ -48,8 +55,8 @@ class Delivery:
 class Build:
     """A structure as it stands between deliveries: a node of the build-order search."""
 
-    robots: tuple[Robot, ...]  # the initial structure, then every delivered robot in order
-    key: frozenset[tuple[Pose, bool]]
+    robots: tuple[Robot, ...]  # the site (structure, robots in transit), then every delivered robot in order
+    key: Key
     steps: int  # plan steps so far
     delivered: int
     distances: tuple[int, ...]  # per goal group: from the nearest cell a transit robot can reach
@@ -57,6 +64,12 @@ class Build:
     chain: int  # scaffold robots still to place before a goal part can be (goals.Chains)
     parent: Build | None = field(default=None, repr=False)
     delivery: Delivery = field(default=Delivery(), repr=False)
+    waiting: tuple[Robot, ...] = ()  # the site's robots in transit that have not moved (they are in ``robots``)
+    inserted: int = 0  # robots delivered from outside
+
+    def can_deliver(self, problem: Problem) -> bool:
+        """True while a robot waits outside or in transit on the lattice."""
+        return self.inserted < problem.robots or bool(self.waiting)
 
     def occupancy(self) -> dict[Cell, Robot]:
         return State(self.robots, ()).occupancy()
@@ -71,23 +84,43 @@ class Build:
 
 
 @dataclass(frozen=True)
+class Source:
+    """Where one more delivery's robot starts, and its transit paths: outside, or a waiting robot's pose."""
+
+    waited: Robot | None  # None: a robot from outside
+    occupancy: dict[Cell, Robot]  # the robots that stand still while it travels
+    paths: Paths
+
+
+@dataclass(frozen=True)
 class Options:
-    """What one more delivery can do from a build: its transit paths and every placement along them."""
+    """What one more delivery can do from a build: the transit paths from each source and every placement
+    along them."""
 
     problem: Problem
     moves: Moves
     occupancy: dict[Cell, Robot]
-    paths: Paths
+    sources: tuple[Source, ...]
 
     @staticmethod
     def of(problem: Problem, moves: Moves, build: Build) -> Options:
         occupancy = build.occupancy()
-        return Options(problem, moves, occupancy, shortest_paths(problem, moves, occupancy))
+        sources = [Source(None, occupancy, shortest_paths(problem, moves, occupancy))] \
+            if build.inserted < problem.robots else []
+        for robot in build.waiting:
+            others = {c: r for c, r in occupancy.items() if r is not robot}
+            sources.append(Source(robot, others, paths_from(problem, moves, others, robot.pose)))
+        return Options(problem, moves, occupancy, tuple(sources))
+
+    def poses(self) -> Iterator[Pose]:
+        """Every pose a robot of some source can reach, the sources in turn."""
+        return (pose for source in self.sources for pose in source.paths.poses())
 
     @cached_property
-    def placements(self) -> tuple[tuple[Pose | None, GroundAction], ...]:
-        """(the pose it is made from, the action), computed when first asked for."""
-        return tuple(placements(self.problem, self.moves, self.paths, self.occupancy))
+    def placements(self) -> tuple[tuple[Source, Pose | None, GroundAction], ...]:
+        """(the source, the pose it is made from, the action), computed when first asked for."""
+        return tuple((source, pose, action) for source in self.sources
+                     for pose, action in placements(self.problem, self.moves, source.paths, source.occupancy))
 
 
 def frontier_distances(goals: Goals, poses: Iterable[Pose], known: tuple[int, ...] | None = None) -> tuple[int, ...]:
@@ -107,28 +140,34 @@ def placed_chain(goals: Goals, build: Build, options: Options) -> int:
         return 0
     wanted = Wanted.of(goals, build.missing)
     best = FAR
-    for _, action in options.placements:
+    for _, _, action in options.placements:
         pose = pose_of(action.after)
         if wanted.blocks(pose):
             continue
         if wanted.parked(pose):
             return 0
         best = min(best, 1 + goals.chains.gap([pose]))
-    if any(wanted.parked(pose) for pose in options.paths.poses()):
+    if any(wanted.parked(pose) for pose in options.poses()):
         return 0
     return best
 
 
-def root_build(problem: Problem, goals: Goals) -> Build:
-    """The build before any delivery: the problem's initial structure."""
-    state = initial_state(problem)
-    robots = state.robots
-    cells = set(state.occupancy()) | problem.anchors
+def unsatisfied(problem: Problem, goals: Goals, robots: Iterable[Robot]) -> frozenset[int]:
+    """The goal parts ``robots`` do not satisfy."""
+    robots = tuple(robots)
+    cells = {c for r in robots for c in r.cells} | problem.anchors
     poses = {r.pose for r in robots}
-    missing = frozenset(i for i, p in enumerate(goals.parts) if not p.satisfied(cells, poses))
+    return frozenset(i for i, p in enumerate(goals.parts) if not p.satisfied(cells, poses))
+
+
+def root_build(problem: Problem, goals: Goals) -> Build:
+    """The build before any delivery: the site as it stands (structure, and robots in transit waiting)."""
+    robots = initial_state(problem).robots
     far = tuple(FAR for _ in goals.groups)
-    chain = goals.chains.gap([None] + [r.pose for r in robots]) if goals.chains is not None else 0
-    return Build(robots, frozenset((r.pose, True) for r in robots), 0, 0, far, missing, chain)
+    chain = goals.chains.gap([None] + [r.pose for r in robots if r.structure]) if goals.chains is not None else 0
+    waiting = tuple(r for r in robots if not r.structure)
+    key = frozenset((r.pose, True if r.structure else None) for r in robots)
+    return Build(robots, key, 0, 0, far, unsatisfied(problem, goals, robots), chain, waiting=waiting)
 
 
 @dataclass(frozen=True)
@@ -162,24 +201,35 @@ class Wanted:
         return any(c in self.covering and self.covering[c] != {pose} for c in pose.cells())
 
 
-def _child(goals: Goals, parent: Build, robot: Robot, delivery: Delivery,
+def _child(problem: Problem, goals: Goals, parent: Build, robot: Robot, delivery: Delivery,
            distances: tuple[int, ...], chain: int) -> Build:
     pose = robot.pose
-    cells = frozenset(robot.cells)
-    missing = frozenset(i for i in parent.missing if not goals.parts[i].satisfied(cells, frozenset((pose,))))
-    return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)}, parent.steps + delivery.length,
-                 parent.delivered + 1, distances, missing, chain, parent, delivery)
+    waited = delivery.waited
+    if waited is None:
+        cells = frozenset(robot.cells)
+        missing = frozenset(i for i in parent.missing if not goals.parts[i].satisfied(cells, frozenset((pose,))))
+        return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)},
+                     parent.steps + delivery.length, parent.delivered + 1, distances, missing, chain, parent,
+                     delivery, parent.waiting, parent.inserted + 1)
+    robots = tuple(r for r in parent.robots if r is not waited) + (robot,)
+    return Build(robots, parent.key - {(waited.pose, None)} | {(pose, robot.structure)},
+                 parent.steps + delivery.length, parent.delivered + 1, distances,
+                 unsatisfied(problem, goals, robots), chain, parent, delivery,
+                 tuple(r for r in parent.waiting if r is not waited), parent.inserted)
 
 
-def _estimate(moves: Moves, goals: Goals, build: Build, robot: Robot) -> tuple[tuple[int, ...], int]:
+def _estimate(moves: Moves, goals: Goals, build: Build, robot: Robot, delivery: Delivery
+              ) -> tuple[tuple[int, ...], int]:
     """The frontier distances and the scaffold once ``robot`` stands, guessed before its paths are: the
     parent's, or one move short of the robot's own cells where that is nearer (the exact values come when
     the build is taken from the queue).
 
-    FAR when it blocks every aperture (no robot could enter again).
+    FAR when it blocks every aperture and no other robot waits in transit (no robot could move again).
     """
     cells = set(robot.cells)
-    if all(not cells.isdisjoint(a.after + a.free) for a in moves.insertions):
+    waiting = [r for r in build.waiting if r is not delivery.waited]
+    if moves.insertions and not waiting and \
+            all(not cells.isdisjoint(a.after + a.free) for a in moves.insertions):
         return tuple(FAR for _ in goals.groups), FAR
     if not robot.structure:
         return build.distances, build.chain
@@ -188,29 +238,34 @@ def _estimate(moves: Moves, goals: Goals, build: Build, robot: Robot) -> tuple[t
     return tuple(min(d, max(0, n - 1)) for d, n in zip(build.distances, near)), chain
 
 
-def successors(moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
-    """Every structure one more delivery makes, the shortest delivery kept for each."""
-    name = f"d{build.delivered + 1}"
-    best: dict[tuple[Pose, bool], tuple[Robot, Pose | None, GroundAction | None, int]] = {}
-    paths = options.paths
+def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
+    """Every structure one more delivery makes, from each source, the shortest delivery kept for each."""
+    number = build.delivered + 1
+    best: dict[tuple[str | None, Pose, bool], tuple[Robot, Source, Pose | None, GroundAction | None, int]] = {}
     wanted = Wanted.of(goals, build.missing)
 
-    def offer(robot: Robot, pose: Pose | None, last: GroundAction | None) -> None:
-        key = (robot.pose, robot.structure)
-        length = (paths.depth[pose] if pose is not None else 0) + (last is not None)
+    def offer(source: Source, robot: Robot, pose: Pose | None, last: GroundAction | None) -> None:
+        key = (None if source.waited is None else source.waited.name, robot.pose, robot.structure)
+        length = (source.paths.depth[pose] if pose is not None else 0) + (last is not None)
         known = best.get(key)
-        if known is None or length < known[3]:
-            best[key] = (robot, pose, last, length)
+        if known is None or length < known[4]:
+            best[key] = (robot, source, pose, last, length)
 
-    for pose, action in options.placements:
+    def name(source: Source) -> str:
+        return f"d{number}" if source.waited is None else source.waited.name
+
+    for source, pose, action in options.placements:
         if not wanted.blocks(pose_of(action.after)):
-            offer(Robot(name, action.after, True), pose, action)
-    for pose in paths.poses():
-        if wanted.parked(pose) and not wanted.blocks(pose):
-            offer(Robot(name, pose.cells(), False), pose, None)
-    return [_child(goals, build, robot, Delivery.along(paths, pose, last),
-                   *_estimate(moves, goals, build, robot))
-            for robot, pose, last, _ in best.values()]
+            offer(source, Robot(name(source), action.after, True), pose, action)
+    for source in options.sources:
+        for pose in source.paths.poses():
+            if pose != source.paths.start and wanted.parked(pose) and not wanted.blocks(pose):
+                offer(source, Robot(name(source), pose.cells(), False), pose, None)
+    children = []
+    for robot, source, pose, last, _ in best.values():
+        delivery = Delivery.along(source.paths, pose, last, source.waited)
+        children.append(_child(problem, goals, build, robot, delivery, *_estimate(moves, goals, build, robot, delivery)))
+    return children
 
 
 def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build,
@@ -219,4 +274,4 @@ def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build,
     the next delivery."""
     options = Options.of(problem, moves, build)
     chain = placed_chain(goals, build, options) if chained else build.chain
-    return replace(build, distances=frontier_distances(goals, options.paths.poses()), chain=chain), options
+    return replace(build, distances=frontier_distances(goals, options.poses()), chain=chain), options

@@ -135,12 +135,12 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
                 continue
         clock.tick(build)
         expanded += 1
-        if (budget is not None and expanded > budget) or build.delivered >= problem.robots:
-            if budget is not None and expanded > budget:
-                return None
+        if budget is not None and expanded > budget:
+            return None
+        if not build.can_deliver(problem):
             continue
-        children = [c for c in successors(moves, goals, build, options)
-                    if c.delivered + robots_needed(goals, c.missing) <= problem.robots
+        children = [c for c in successors(problem, moves, goals, build, options)
+                    if c.inserted + max(0, robots_needed(goals, c.missing) - len(c.waiting)) <= problem.robots
                     and (bound is None or c.steps < bound)]
         done = [c for c in children if reached(c)]
         if done:
@@ -259,10 +259,12 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
     whole goal; then a search for a shorter plan. Raises NoPlanError when every build was tried,
     LimitError at the deadline before any plan."""
-    clock = Clock(deadline, report, len(goals.parts), problem.robots)
+    clock = Clock(deadline, report, len(goals.parts), problem.robots + len(problem.transit))
     root = root_build(problem, goals)
     if _done(problem, root):
         return Outcome([], 0, 0)
+    if not root.waiting and (not problem.open_apertures or not problem.robots):
+        raise NoPlanError(f"assembly: no robot can move, so the goal cannot be reached: {_idle(problem)}")
     found = None
     if len(goals.groups) > 1:
         found = serialized(problem, moves, goals, root, clock, True) or \
@@ -271,8 +273,8 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
         found = best_first(problem, moves, goals, root, lambda b: heuristic(goals, b),
                            lambda b: not b.missing and _done(problem, b), clock)
     if found is None:
-        raise NoPlanError(f"assembly: no plan that delivers one robot at a time ({clock.explored} structures "
-                          "explored); try --planner fd", proof=False)
+        raise NoPlanError(f"assembly: no plan that delivers one robot at a time{_from_site(problem)} "
+                          f"({clock.explored} structures explored); try --planner fd", proof=False)
     found = shorter(problem, moves, goals, root, found, clock) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
 
@@ -286,6 +288,30 @@ def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Bu
                           clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // SHORTER_SHARE), bound=found.steps)
     except LimitError:
         return None
+
+
+def _idle(problem: Problem) -> str:
+    """Why no robot can move on a site where none is in transit."""
+    if not problem.open_apertures:
+        return f"every aperture is closed ({len(problem.apertures)}) and no robot is in transit"
+    return "no robot waits outside and none is in transit"
+
+
+def _from_site(problem: Problem) -> str:
+    """' from the site as it stands (...)' when the problem starts from a site, else ''."""
+    said = []
+    if problem.transit:
+        said.append(_count(len(problem.transit), "robot") + " in transit")
+    if problem.failed:
+        said.append(_count(len(problem.failed), "failed robot"))
+    closed = len(problem.apertures) - len(problem.open_apertures)
+    if closed:
+        said.append(f"{closed} of {len(problem.apertures)} apertures closed")
+    return f" from the site as it stands ({', '.join(said)})" if said else ""
+
+
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}" + ("" if n == 1 else "s")
 
 
 def _done(problem: Problem, build: Build) -> bool:
