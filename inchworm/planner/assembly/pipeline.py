@@ -9,7 +9,9 @@ over the shortest-path layers finds it exactly. ``pipelined`` then moves single 
 earlier or later in the order where every robot can still make its trip and the makespan
 shrinks, and ``best_order`` runs a branch and bound over every order in the time left. The
 plan is never made longer; each delivery is checked over the structure it meets, and the
-simulator replays the result like any plan. See docs/schedules.md.
+simulator replays the result like any plan. A robot already in transit on the site starts
+its delivery from where it lies, ready at time 0 (it waits for no insertion), and frees its
+cells when it leaves. See docs/schedules.md.
 """
 
 from __future__ import annotations
@@ -24,16 +26,17 @@ from typing import Any
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
-from inchworm.planner.assembly.transit import Moves, applies, carrying, transit_graph
+from inchworm.planner.assembly.transit import Moves, applies, carrying, lifted, transit_graph
 from inchworm.model.state import Robot, Step, initial_state
 from inchworm.simulator import replay
 from inchworm.simulator.schedule import Latest, asap_times, footprint, ready, record
 
 def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
-    """A one-at-a-time plan cut into its deliveries: each starts with an insertion."""
+    """A one-at-a-time plan cut into its deliveries: each starts with an insertion, or with the first move of
+    a robot that was already in transit (its mover is not where the previous step left a robot)."""
     current: list[GroundAction] = []
     for action in actions:
-        if action.schema.draws_robot and current:
+        if current and (action.schema.draws_robot or action.before_pose != pose_of(current[-1].after)):
             yield current
             current = []
         current.append(action)
@@ -59,23 +62,31 @@ def _steps_to(goal: Pose, edges: dict[Pose, list[GroundAction]]) -> dict[Pose, i
 
 
 def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], latest: Latest, goal: Pose,
-                  last: GroundAction | None) -> list[GroundAction] | None:
-    """Among the shortest trips to ``goal`` (insertion first), the one whose final step (``last``, or the
-    arrival when the robot parks) comes earliest in the schedule; None when ``goal`` cannot be reached."""
-    entries, edges = transit_graph(problem, moves, occupancy)
+                  last: GroundAction | None, start: Pose | None = None) -> list[GroundAction] | None:
+    """Among the shortest trips to ``goal`` (insertion first; from ``start`` when the robot lies there already,
+    out of ``occupancy``), the one whose final step (``last``, or the arrival when the robot parks) comes
+    earliest in the schedule; None when ``goal`` cannot be reached."""
+    entries, edges = transit_graph(problem, moves, occupancy, start)
     togo = _steps_to(goal, edges)
-    starts = [a for a in entries if pose_of(a.after) in togo]
-    if not starts:
-        return None
-    length = 1 + min(togo[pose_of(a.after)] for a in starts)
-    label: dict[Pose, tuple[int, GroundAction, Pose | None]] = {}  # earliest time, the step, the pose before
+    label: dict[Pose, tuple[int, GroundAction | None, Pose | None]] = {}  # earliest time, the step, the pose before
     layer: set[Pose] = set()
-    for action in starts:
-        pose, at = pose_of(action.after), ready(latest, Step(action))
-        if 1 + togo[pose] == length and (pose not in label or at < label[pose][0]):
-            label[pose] = (at, action, None)
-            layer.add(pose)
-    for steps in range(1, length):
+    if start is not None:
+        if start not in togo:
+            return None
+        length, first = togo[start], 0
+        label[start] = (0, None, None)
+        layer.add(start)
+    else:
+        starts = [a for a in entries if pose_of(a.after) in togo]
+        if not starts:
+            return None
+        length, first = 1 + min(togo[pose_of(a.after)] for a in starts), 1
+        for action in starts:
+            pose, at = pose_of(action.after), ready(latest, Step(action))
+            if 1 + togo[pose] == length and (pose not in label or at < label[pose][0]):
+                label[pose] = (at, action, None)
+                layer.add(pose)
+    for steps in range(first, length):
         following: set[Pose] = set()
         for pose in layer:
             for action in edges[pose]:
@@ -91,7 +102,8 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
     current: Pose | None = goal
     while current is not None:
         _, action, current = label[current]
-        trip.append(action)
+        if action is not None:
+            trip.append(action)
     return trip[::-1]
 
 
@@ -102,13 +114,15 @@ class Leg:
     goal: Pose | None  # the pose the trip ends at; None when the robot is placed straight from outside
     last: GroundAction | None  # the placement; None when the robot parks at ``goal``
     robot: tuple[tuple[Cell, ...], bool]  # its cells at the end, and whether it is structure
+    source: Pose | None = None  # where the robot lay in transit on the site before it; None: it comes from outside
 
     @staticmethod
     def of(delivery: Sequence[GroundAction]) -> Leg:
         last = delivery[-1] if delivery[-1].schema.becomes_structure else None
         trip = delivery[:-1] if last is not None else delivery
-        goal = pose_of(trip[-1].after) if trip else None
-        return Leg(goal, last, ((last or trip[-1]).after, last is not None))
+        source = None if delivery[0].schema.draws_robot else delivery[0].before_pose
+        goal = pose_of(trip[-1].after) if trip else source
+        return Leg(goal, last, ((last or trip[-1]).after, last is not None), source)
 
 
 @dataclass
@@ -135,18 +149,31 @@ def deliver(problem: Problem, moves: Moves, site: Site, leg: Leg, number: int) -
 
 def leg_steps(problem: Problem, moves: Moves, site: Site, leg: Leg) -> list[GroundAction] | None:
     """``leg``'s steps from ``site``: its earliest trip, then its placement; None when it cannot be made there."""
+    waiting = _waiting(site, leg)
+    if leg.source is not None and waiting is None:
+        return None
     steps: list[GroundAction] = []
-    if leg.goal is not None:
-        found = earliest_trip(problem, moves, site.occupancy, site.latest, leg.goal, leg.last)
-        if found is None:
-            return None
-        steps = found
-    if leg.last is not None:
-        with carrying(leg.goal, site.occupancy) if leg.goal is not None else nullcontext(site.occupancy) as view:
-            if not applies(problem, leg.last, view):
+    with lifted(site.occupancy, waiting) as occupancy:
+        if leg.goal is not None:
+            found = earliest_trip(problem, moves, occupancy, site.latest, leg.goal, leg.last, leg.source)
+            if found is None:
                 return None
-        steps.append(leg.last)
+            steps = found
+        if leg.last is not None:
+            with carrying(leg.goal, occupancy) if leg.goal is not None else nullcontext(occupancy) as view:
+                if not applies(problem, leg.last, view):
+                    return None
+            steps.append(leg.last)
     return steps
+
+
+def _waiting(site: Site, leg: Leg) -> Robot | None:
+    """The transit robot lying at ``leg.source`` on ``site`` (None when the leg comes from outside, or when
+    no transit robot lies exactly there)."""
+    if leg.source is None:
+        return None
+    robot = site.occupancy.get(leg.source.origin)
+    return robot if robot is not None and not robot.structure and robot.pose == leg.source else None
 
 
 def add(site: Site, leg: Leg, steps: Sequence[GroundAction], number: int) -> None:
@@ -157,6 +184,9 @@ def add(site: Site, leg: Leg, steps: Sequence[GroundAction], number: int) -> Non
         record(site.latest, Step(action), at)
         site.plan.append(action)
     site.makespan = max(site.makespan, at)
+    if leg.source is not None:
+        for cell in leg.source.cells():
+            del site.occupancy[cell]
     robot = Robot(f"p{number}", *leg.robot)
     for cell in robot.cells:
         site.occupancy[cell] = robot
@@ -175,7 +205,8 @@ class Change:
     @staticmethod
     def of(site: Site, index: int, leg: Leg, steps: Sequence[GroundAction]) -> Change:
         """What adding ``steps`` of ``leg`` (``legs[index]``) to ``site`` will overwrite."""
-        return Change(index, site.makespan, len(site.plan), {c: site.occupancy.get(c) for c in leg.robot[0]},
+        cells = leg.robot[0] + (leg.source.cells() if leg.source is not None else ())
+        return Change(index, site.makespan, len(site.plan), {c: site.occupancy.get(c) for c in cells},
                       {key: site.latest.get(key) for a in steps for key in footprint(Step(a))})
 
     def undo(self, site: Site) -> None:
