@@ -294,7 +294,7 @@ def pack_label(specs: tuple[ActionSpec, ...]) -> str:
 
 
 def _apertures(problem: Problem) -> str:
-    where = [point(a.pose.origin) for a in problem.apertures]
+    where = [point(a.pose.origin) + (" (closed)" if a.closed else "") for a in problem.apertures]
     text = "the aperture at " + where[0] if len(where) == 1 else \
         "the apertures at " + ", ".join(where[:-1]) + " and " + where[-1]
     return text + (" (no robot is outside to enter)" if problem.robots == 0 else "")

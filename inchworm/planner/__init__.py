@@ -54,10 +54,14 @@ def _refuse_unreachable(task: CompiledTask, options: PlanOptions) -> None:
     """NoPlanError with the reason when the relaxation proves a goal part never holds (docs/assembly.md).
 
     It runs in a forked child: the planners' children, forked next, must not inherit the heap its arrays
-    leave behind (it would count against their memory limit, or hide it)."""
+    leave behind (it would count against their memory limit, or hide it). Not on a site with robots in
+    transit: the relaxation starts from the apertures and the structure only, so it would miss what those
+    robots reach (with every aperture closed, all of it) and prove nothing."""
     from inchworm.compiler.reach import unreachable_reason
     from inchworm.planner import children
 
+    if task.problem.transit:
+        return
     child = children.start(lambda: unreachable_reason(task.problem, task.specs, options.remaining()))
     try:
         reason = child.reader.recv()
