@@ -293,7 +293,7 @@ def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Bu
 def _idle(problem: Problem) -> str:
     """Why no robot can move on a site where none is in transit."""
     if not problem.open_apertures:
-        return f"every aperture is closed ({len(problem.apertures)}) and no robot is in transit"
+        return "every aperture is closed and no robot is in transit"
     return "no robot waits outside and none is in transit"
 
 
