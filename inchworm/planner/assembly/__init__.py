@@ -2,8 +2,9 @@
 
 Structure never moves and nothing grips a transit robot, so robots can be delivered one
 at a time: ``search`` chooses which placement comes next, ``transit`` finds each robot's
-path over the structure as it stands, both from the one grounding; ``pipeline`` then
-re-times the deliveries so that the parallel schedule is short. See docs/assembly.md.
+path over the structure as it stands (from an aperture, or on a site from where a robot in
+transit lies), both from the one grounding; ``pipeline`` then re-times the deliveries so
+that the parallel schedule is short. See docs/assembly.md.
 """
 
 from __future__ import annotations
