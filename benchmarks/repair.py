@@ -11,10 +11,14 @@ random step K:
   the pose it started from;
 - ``jam``: one of two apertures jams.
 
-For every fault the same site (the state after step K with the fault) is planned twice
-with the same planner and limit: ``repair`` (keeps the plan's steps that still apply, then
-plans the rest) and ``scratch`` (plans the site without the old plan). An answer is a plan
-the simulator accepts from the site, or a "no plan" backed by the relaxation's proof.
+For every fault the same site (the state after step K with the fault) is planned three
+times with the same planner and limit: ``repair`` (keeps the plan's steps that still apply,
+redelivers the robots lost, plans the rest with the first plan found), ``scratch`` (``plan``
+on the site file, as a user would today: the assembly planner's search for a shorter plan and
+its re-timing included) and ``first`` (the site planned with the first plan found, as repair
+plans: where repair's speed comes from its own work and where from skipping the search for
+a shorter plan). An answer is a plan the simulator accepts from the site, or a "no plan"
+backed by the relaxation's proof.
 
     python benchmarks/repair.py                 # all builds, 3 faults of each kind per build
     python benchmarks/repair.py --quick         # three builds, one fault of each kind
@@ -137,7 +141,11 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
             def scratch():
                 return loaded.at_site(site).plan(planner="assembly", time_limit=limit).steps
 
-            mine, theirs = answer(repair), answer(scratch)
+            def first():
+                return loaded.at_site(site).plan(planner="assembly", time_limit=limit, improve=False,
+                                                 pipeline=False).steps
+
+            mine, theirs, quick = answer(repair), answer(scratch), answer(first)
             fault = ", ".join([f"fail {n}" for n in faults.fail] + [f"jam {j}" for j in faults.jam])
             row = {"task": task.name, "gs": task.gs, "kind": kind, "at": k, "fault": fault,
                    "plan_length": result.length, "remaining": result.length - k,
@@ -145,18 +153,21 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
                    "repair_length": mine["length"], "kept": fixed.get("kept", ""),
                    "replanned": fixed.get("replanned", ""),
                    "scratch_outcome": theirs["outcome"], "scratch_s": round(theirs["seconds"], 3),
-                   "scratch_length": theirs["length"], "reason": mine["reason"] or theirs["reason"]}
+                   "scratch_length": theirs["length"], "first_outcome": quick["outcome"],
+                   "first_s": round(quick["seconds"], 3), "first_length": quick["length"],
+                   "reason": mine["reason"] or theirs["reason"]}
             rows.append(row)
             print(f"  {kind:<9} at {k:>4} {fault:<16} repair {mine['outcome']:<15} {mine['seconds']:6.2f} s "
                   f"{str(mine['length']):>5} steps (kept {fixed.get('kept', '-')}) | scratch {theirs['outcome']:<15} "
-                  f"{theirs['seconds']:6.2f} s {str(theirs['length']):>5} steps", flush=True)
+                  f"{theirs['seconds']:6.2f} s {str(theirs['length']):>5} steps | first {quick['seconds']:6.2f} s "
+                  f"{str(quick['length']):>5} steps", flush=True)
     return rows
 
 
 def summary(rows: list[dict]) -> list[str]:
     total = len(rows)
     lines = []
-    for run in ("repair", "scratch"):
+    for run in ("repair", "scratch", "first"):
         ok = sum(answered({"outcome": r[f"{run}_outcome"]}) for r in rows)
         plans = sum(r[f"{run}_outcome"] == "plan" for r in rows)
         proofs = sum(r[f"{run}_outcome"] == "no plan (proof)" for r in rows)
@@ -164,12 +175,13 @@ def summary(rows: list[dict]) -> list[str]:
         median = f"{statistics.median(times):.2f} s" if times else "-"
         lines.append(f"{run}: answered {ok}/{total} ({100 * ok / max(total, 1):.0f} %: {plans} plans, {proofs} proven "
                      f"no plan), median time of plans {median}")
-    both = [r for r in rows if r["repair_outcome"] == "plan" and r["scratch_outcome"] == "plan"]
-    if both:
-        time_ratio = statistics.median(r["repair_s"] / max(r["scratch_s"], 1e-9) for r in both)
-        length_ratio = statistics.median(r["repair_length"] / max(r["scratch_length"], 1) for r in both)
-        lines.append(f"where both plan ({len(both)}): median repair/scratch time {time_ratio:.2f}, "
-                     f"median repair/scratch length {length_ratio:.2f}")
+    for other in ("scratch", "first"):
+        both = [r for r in rows if r["repair_outcome"] == "plan" and r[f"{other}_outcome"] == "plan"]
+        if both:
+            time_ratio = statistics.median(r["repair_s"] / max(r[f"{other}_s"], 1e-9) for r in both)
+            length_ratio = statistics.median(r["repair_length"] / max(r[f"{other}_length"], 1) for r in both)
+            lines.append(f"where repair and {other} both plan ({len(both)}): median repair/{other} time "
+                         f"{time_ratio:.2f}, median repair/{other} length {length_ratio:.2f}")
     for kind in KINDS:
         of_kind = [r for r in rows if r["kind"] == kind]
         if of_kind:

@@ -37,6 +37,7 @@ class PlanOptions:
     fd_search: str | None = None  # a Fast Downward search string, passed as it is (instead of search)
     started: float | None = None  # time.monotonic() when the command began: the time limit counts from it
     pipeline: bool = True  # the assembly planner re-times its deliveries for a short parallel schedule
+    improve: bool = True  # the assembly planner searches on for a shorter plan after its first
 
     def __post_init__(self) -> None:
         for reason in (seconds_problem(self.time_limit), megabytes_problem(self.memory_limit)):

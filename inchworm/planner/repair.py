@@ -270,7 +270,7 @@ def _placing(moves, cells: tuple[Cell, ...]) -> list:
 def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, options: PlanOptions) -> Repair:
     """Apply the faults after step ``at`` and plan the rest of the build; raises NoPlanError with the reason."""
     start = time.monotonic()
-    options = options if options.started is not None else replace(options, started=start)
+    options = replace(options, started=options.started or start, pipeline=False, improve=False)  # the first plan
     site, _, failed, jammed = site_with_faults(task, steps, at, faults)
     conflict = site_conflict(site)
     if conflict is not None:

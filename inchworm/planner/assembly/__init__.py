@@ -40,7 +40,8 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     progress.show("assembly planner", "reading the goal")
     try:
         outcome = search(problem, moves, goals_of(problem, moves), deadline,
-                         (lambda detail: progress.show("assembly planner", detail)) if options.progress else None)
+                         (lambda detail: progress.show("assembly planner", detail)) if options.progress else None,
+                         options.improve)
         actions, timing = outcome.actions, ""
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")

@@ -255,10 +255,10 @@ class Serial:
 
 
 def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
-           report: Callable[[str], None] | None = None) -> Outcome:
+           report: Callable[[str], None] | None = None, improve: bool = True) -> Outcome:
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
-    whole goal; then a search for a shorter plan. Raises NoPlanError when every build was tried,
-    LimitError at the deadline before any plan."""
+    whole goal; then (``improve``) a search for a shorter plan. Raises NoPlanError when every build was
+    tried, LimitError at the deadline before any plan."""
     clock = Clock(deadline, report, len(goals.parts), problem.robots + len(problem.transit))
     root = root_build(problem, goals)
     if _done(problem, root):
@@ -275,7 +275,8 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
     if found is None:
         raise NoPlanError(f"assembly: no plan that delivers one robot at a time{_from_site(problem)} "
                           f"({clock.explored} structures explored); try --planner fd", proof=False)
-    found = shorter(problem, moves, goals, root, found, clock) or found
+    if improve:
+        found = shorter(problem, moves, goals, root, found, clock) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
 
 
