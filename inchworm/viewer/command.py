@@ -92,13 +92,14 @@ def _schedule_states(task: Task, source: Schedule | str | Path) -> tuple[list[St
 
 
 def _export(problem: Problem, state: State, path: Path, source: str) -> None:
-    """Write the robots of the final state, and the problem's terrain meshes, as one mesh in lattice units."""
+    """Write the robots of the final state, the failed ones, and the problem's terrain meshes, as one mesh in lattice
+    units."""
     import trimesh
 
     from inchworm.viewer.meshes import coloured_robots, coloured_surfaces
 
     robots = coloured_robots([r.cells for r in state.robots if r.structure],
-                             [r.cells for r in state.robots if not r.structure])
+                             [r.cells for r in state.robots if not r.structure], [r.cells for r in problem.failed])
     parts = [m for m in [robots, *coloured_surfaces(problem.terrain.surfaces)] if len(m.faces)]
     if not parts:
         raise InputError(Position(source, 1, 1), "the final state holds no robot (and the problem no mesh) to export")

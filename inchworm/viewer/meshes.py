@@ -107,6 +107,19 @@ def pose_edges(poses: Iterable[Pose], thickness: float) -> np.ndarray:
     return np.concatenate(edges) if edges else np.zeros((0, 2, 3))
 
 
+def pose_crosses(poses: Iterable[Pose], thickness: float) -> np.ndarray:
+    """Both diagonals of the four long faces of each pose box, as (8 n, 2, 3) segments: the pose crossed out."""
+    poses = list(poses)
+    centres, extents = _pose_extents(poses, thickness)
+    segments = []
+    for pose, centre, extent in zip(poses, centres, extents):
+        corners = box_corners(centre - extent / 2, centre + extent / 2)
+        for axis in (a for a in range(3) if a != pose.axis):
+            across = 7 ^ 1 << axis
+            segments += [[corners[i], corners[i ^ across]] for i in range(8) if i < i ^ across]
+    return np.array(segments, dtype=float).reshape(-1, 2, 3)
+
+
 def cell_surface(cells: Iterable[Cell]) -> trimesh.Trimesh:
     """The outer faces of a set of unit cells: faces shared by two cells are left out."""
     filled = set(cells)
@@ -174,12 +187,14 @@ def coloured(mesh: trimesh.Trimesh, rgb: Sequence[float], opacity: float = 1.0) 
     return result
 
 
-def coloured_robots(structure: Sequence[Sequence[Cell]], transit: Sequence[Sequence[Cell]]) -> trimesh.Trimesh:
-    """Structure and transit robots in one mesh with face colours, connector 1 marked."""
+def coloured_robots(structure: Sequence[Sequence[Cell]], transit: Sequence[Sequence[Cell]],
+                    failed: Sequence[Sequence[Cell]] = ()) -> trimesh.Trimesh:
+    """Structure and transit robots in one mesh with face colours, connector 1 marked; failed robots whole in theirs."""
     parts = [
         coloured(robot_bodies(structure), palette.STRUCTURE.rgb),
         coloured(robot_bodies(transit), palette.TRANSIT.rgb),
         coloured(robot_heads(list(structure) + list(transit)), palette.CONNECTOR1.rgb),
+        coloured(robots_mesh(failed), palette.FAILED.rgb),
     ]
     parts = [p for p in parts if len(p.faces)]
     return trimesh.util.concatenate(parts) if parts else empty()

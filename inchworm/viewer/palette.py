@@ -26,9 +26,11 @@ def _rgb(value: int) -> tuple[float, float, float]:
 
 STRUCTURE = Style("structure robot", _rgb(0xF08A1C))
 TRANSIT = Style("transit robot", _rgb(0x2F7BE8))
+FAILED = Style("failed robot", _rgb(0xD63AA0))
 CONNECTOR1 = Style("connector 1", _rgb(0x2A2A30))
 RAIL = Style("powered rail", _rgb(0x17803F))
 APERTURE = Style("aperture (entry pose)", _rgb(0x36C95A), lines=True)
+CLOSED_APERTURE = Style("closed aperture", _rgb(0xB3261E), lines=True)
 OBSTACLE = Style("obstacle", _rgb(0x6E747D), 0.5)
 TERRAIN = Style("terrain mesh", _rgb(0x8C6A43), 0.35)
 GOAL_SHAPE = Style("goal: shape mesh", _rgb(0x9B4DCA), 0.25)

@@ -7,14 +7,19 @@ colour class. A state is then drawn by the nodes on one root-to-leaf path: at mo
 ``3 * (ceil(log2(N + 1)) + 1)`` robot buffers, and each robot is stored in
 ``O(log N)`` nodes, so long plans with hundreds of robots stay small and fast. The
 animation only toggles the ``visible`` property of these buffers.
+
+Each frame also names the problem in force, so a timeline can change its site: failed
+robots and closed apertures are drawn once per run of frames that holds them (a repair
+shows the original plan, the fault, then the repaired plan on one page).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Hashable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import meshcat
 import meshcat.animation
@@ -40,6 +45,9 @@ HUD_DISTANCE = 0.05  # in front of the camera, nearer than any scene object (the
 HUD_REFERENCE_HEIGHT = 800  # viewport pixels at which a panel pixel is one screen pixel
 HUD_MAX_WIDTH = 1000  # panels shrink to fit a viewport with aspect 1.25
 HUD_MARGIN = 12
+APERTURE_THICKNESS = 0.96
+
+K = TypeVar("K", bound=Hashable)
 
 
 @dataclass(frozen=True)
@@ -81,19 +89,35 @@ class Scene:
         return [p for p in self.parts if p.frames is None or p.frames[0] <= state <= p.frames[1]]
 
 
-def spans(states: Sequence[State]) -> list[tuple[tuple[Cell, ...], bool, int, int]]:
-    """Every robot appearance: (cells, structure, first state, last state)."""
+@dataclass(frozen=True)
+class Frame:
+    """One state of the animation: the robots, the problem in force (its failed robots, closed apertures and goal),
+    the heading of its label and an optional line under the counts."""
+
+    problem: Problem
+    state: State
+    heading: str
+    note: str = ""
+
+
+def appearances(frames: Sequence[Collection[K]]) -> list[tuple[K, int, int]]:
+    """Every run of frames in which a key is present: (key, first frame, last frame), in order of first frame."""
     result = []
-    open_: dict[tuple[tuple[Cell, ...], bool], int] = {}
-    for index, state in enumerate(states):
-        present = {(r.cells, r.structure) for r in state.robots}
+    open_: dict[K, int] = {}
+    for index, present in enumerate(frames):
         for key in [k for k in open_ if k not in present]:
-            result.append((*key, open_.pop(key), index - 1))
+            result.append((key, open_.pop(key), index - 1))
         for key in present:
             open_.setdefault(key, index)
-    last = len(states) - 1
-    result.extend((*key, first, last) for key, first in open_.items())
-    return sorted(result, key=lambda s: (s[2], s[3], s[0]))
+    last = len(frames) - 1
+    result.extend((key, first, last) for key, first in open_.items())
+    return sorted(result, key=lambda s: (s[1], s[2]))
+
+
+def spans(states: Sequence[State]) -> list[tuple[tuple[Cell, ...], bool, int, int]]:
+    """Every robot appearance: (cells, structure, first state, last state)."""
+    found = appearances([{(r.cells, r.structure) for r in state.robots} for state in states])
+    return sorted(((*key, first, last) for key, first, last in found), key=lambda s: (s[2], s[3], s[0]))
 
 
 def cover(first: int, last: int, low: int, high: int) -> list[tuple[int, int]]:
@@ -127,18 +151,20 @@ def robot_parts(states: Sequence[State]) -> list[Part]:
     return parts
 
 
-def world_parts(problem: Problem) -> list[Part]:
-    """What never changes: grid bounds and floor, rails, apertures, obstacles, the goal."""
+def world_parts(problem: Problem, site: bool = True) -> list[Part]:
+    """What never changes: grid bounds and floor, rails, obstacles, the goal; and, with ``site``, the apertures and
+    failed robots."""
     rails = [a.rail() for a in problem.apertures]
     goal = problem.goal
     parts = [
         Part(f"{ROOT}/world/bounds", palette.BOUNDS, segments=meshes.grid_bounds(problem.size)),
         Part(f"{ROOT}/world/floor", palette.FLOOR, segments=meshes.floor_lines(problem.size)),
         Part(f"{ROOT}/world/rails", palette.RAIL, meshes.robots_mesh(rails)),
-        Part(f"{ROOT}/world/apertures", palette.APERTURE, segments=meshes.pose_edges([a.pose for a in problem.apertures], 0.96)),
     ]
-    if problem.obstacles:
-        parts.append(Part(f"{ROOT}/world/obstacles", palette.OBSTACLE, meshes.cell_surface(problem.obstacles)))
+    if site:
+        parts += site_parts([problem])
+    if problem.terrain_obstacles:
+        parts.append(Part(f"{ROOT}/world/obstacles", palette.OBSTACLE, meshes.cell_surface(problem.terrain_obstacles)))
     for index, surface in enumerate(problem.terrain.surfaces):
         style = palette.TERRAIN if surface.role == "obstacle" else palette.GOAL_SHAPE
         parts.append(Part(f"{ROOT}/world/terrain/{index:02d}", style, meshes.surface_mesh(surface)))
@@ -153,8 +179,38 @@ def world_parts(problem: Problem) -> list[Part]:
     return parts
 
 
+def site_parts(problems: Sequence[Problem]) -> list[Part]:
+    """The apertures, open or closed, and the failed robots of the problem in force in each frame.
+
+    What holds in every frame is drawn once (``world/apertures``, ``world/failed``); what holds in
+    a run of frames gets its own part (``site/FIRST-LAST/failed``), shown by the animation.
+    """
+    last = len(problems) - 1
+    found = appearances([dict.fromkeys([("closed_apertures" if a.closed else "apertures", a.pose) for a in p.apertures]
+                                       + [("failed", r.cells) for r in p.failed]) for p in problems])
+    groups: dict[tuple[int, int, str], list] = {}
+    for (kind, item), first, final in found:
+        groups.setdefault((first, final, kind), []).append(item)
+    parts = []
+    for (first, final, kind), items in groups.items():
+        whole = (first, final) == (0, last)
+        path = f"{ROOT}/world/{kind}" if whole else f"{ROOT}/site/{first:04d}-{final:04d}/{kind}"
+        frames = None if whole else (first, final)
+        if kind == "failed":
+            parts.append(Part(path, palette.FAILED, meshes.robots_mesh(items), frames=frames))
+        elif kind == "apertures":
+            parts.append(Part(path, palette.APERTURE, segments=meshes.pose_edges(items, APERTURE_THICKNESS),
+                              frames=frames))
+        else:
+            crossed = np.concatenate([meshes.pose_edges(items, APERTURE_THICKNESS),
+                                      meshes.pose_crosses(items, APERTURE_THICKNESS)])
+            parts.append(Part(path, palette.CLOSED_APERTURE, segments=crossed, frames=frames))
+    return parts
+
+
 def _framed_cells(problem: Problem, states: Sequence[State]) -> list[Cell]:
     cells: list[Cell] = [c for s in states for r in s.robots for c in r.cells]
+    cells += [c for r in problem.failed for c in r.cells]
     for aperture in problem.apertures:
         cells += list(aperture.pose.cells()) + list(aperture.rail())
     goal = problem.goal
@@ -166,12 +222,21 @@ def _framed_cells(problem: Problem, states: Sequence[State]) -> list[Cell]:
 def _state_line(problem: Problem, state: State) -> str:
     structure = sum(r.structure for r in state.robots)
     line = f"{structure} structure · {len(state.robots) - structure} transit · {len(state.outside)} outside"
+    line += f" · {len(problem.failed)} failed" if problem.failed else ""
     return line + (" · goal reached" if goal_reached(problem, state) else "")
 
 
-def _legend_styles(problem: Problem) -> list[Style]:
-    styles = [palette.STRUCTURE, palette.TRANSIT, palette.CONNECTOR1, palette.RAIL, palette.APERTURE]
-    if problem.obstacles:
+def _legend_styles(problem: Problem, site: Sequence[Problem] = ()) -> list[Style]:
+    """What the legend lists: the kinds of thing drawn for ``problem``, with the failed robots and apertures of the
+    problems in force in later frames (``site``)."""
+    problems = [problem, *site]
+    apertures = [a for p in problems for a in p.apertures]
+    styles = [palette.STRUCTURE, palette.TRANSIT, palette.CONNECTOR1]
+    styles += [palette.FAILED] if any(p.failed for p in problems) else []
+    styles += [palette.RAIL]
+    styles += [palette.APERTURE] if any(not a.closed for a in apertures) else []
+    styles += [palette.CLOSED_APERTURE] if any(a.closed for a in apertures) else []
+    if problem.terrain_obstacles:
         styles.append(palette.OBSTACLE)
     roles = {s.role for s in problem.terrain.surfaces}
     styles += [palette.TERRAIN] if "obstacle" in roles else []
@@ -183,21 +248,24 @@ def _legend_styles(problem: Problem) -> list[Style]:
     return styles + [palette.BOUNDS]
 
 
-def hud_parts(name: str, problem: Problem, states: Sequence[State], labels: Sequence[str],
-              unit: str = "step") -> tuple[list[HudPart], list[str]]:
-    """The legend and one label per state, stacked from the bottom of the view; and the page titles.
-
-    ``unit`` names what leads from one state to the next: a plan's "step" or a schedule's "time step".
-    """
+def plan_frames(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step") -> list[Frame]:
+    """The frames of a plan's states (or a schedule's: ``unit`` is then "time step"), headed by the step's label."""
+    name = Path(problem.path).name
     steps = len(states) - 1
-    legend, label_bottom = legend_part(_legend_styles(problem))
+    return [Frame(problem, state, f"{name}: initial state" if index == 0 else
+                  f"{name}: {unit} {index}/{steps}  {labels[index - 1]}") for index, state in enumerate(states)]
+
+
+def hud_parts(frames: Sequence[Frame], styles: Sequence[Style]) -> tuple[list[HudPart], list[str]]:
+    """The legend of ``styles`` and one label per frame, stacked from the bottom of the view; and the page titles."""
+    steps = len(frames) - 1
+    legend, label_bottom = legend_part(styles)
     parts = [legend]
     titles = []
-    for index, state in enumerate(states):
-        head = f"{name}: initial state" if index == 0 else f"{name}: {unit} {index}/{steps}  {labels[index - 1]}"
-        frames = (index, index) if steps else None
-        parts.append(label_part(index, [head, _state_line(problem, state)], label_bottom, frames))
-        titles.append(f"inchworm · {head}")
+    for index, frame in enumerate(frames):
+        lines = [frame.heading, _state_line(frame.problem, frame.state)] + ([frame.note] if frame.note else [])
+        parts.append(label_part(index, lines, label_bottom, (index, index) if steps else None))
+        titles.append(f"inchworm · {frame.heading}")
     return parts, titles
 
 
@@ -244,13 +312,20 @@ def frame_camera(cells: np.ndarray, hud_fraction: float,
 
 def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step") -> Scene:
     """Everything to draw for ``states`` (the initial state first) reached by the steps (or time steps) ``labels``."""
-    name = Path(problem.path).name
-    hud, titles = hud_parts(name, problem, states, labels, unit)
+    return timeline_scene(problem, plan_frames(problem, states, labels, unit))
+
+
+def timeline_scene(world: Problem, frames: Sequence[Frame]) -> Scene:
+    """Everything to draw for ``frames``: ``world`` gives the grid, rails, obstacles, terrain and goal, each frame's
+    problem its apertures and failed robots."""
+    problems = [f.problem for f in frames]
+    states = [f.state for f in frames]
+    hud, titles = hud_parts(frames, _legend_styles(world, problems))
     top = max(p.y_px + p.panel.height * p.scale / 2 for p in hud) + HUD_REFERENCE_HEIGHT / 2
-    target, camera = frame_camera(np.array(_framed_cells(problem, states), dtype=float), top / HUD_REFERENCE_HEIGHT)
-    parts = world_parts(problem) + robot_parts(states)
-    return Scene(name, len(states) - 1, tuple(parts), tuple(hud), tuple(titles),
-                 tuple(float(c) for c in target), tuple(float(c) for c in camera), SCENE_SIZE / max(problem.size))
+    target, camera = frame_camera(np.array(_framed_cells(world, states), dtype=float), top / HUD_REFERENCE_HEIGHT)
+    parts = world_parts(world, site=False) + site_parts(problems) + robot_parts(states)
+    return Scene(Path(world.path).name, len(frames) - 1, tuple(parts), tuple(hud), tuple(titles),
+                 tuple(float(c) for c in target), tuple(float(c) for c in camera), SCENE_SIZE / max(world.size))
 
 
 def _material(style: Style) -> g.Material:
