@@ -161,9 +161,24 @@ def cmd_test(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    if Path(args.problem).is_dir():
+        return _view_repair(args)
     from inchworm.viewer.command import view
 
     return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve)
+
+
+def _view_repair(args: argparse.Namespace) -> int:
+    """``view DIR``: the repair ``inchworm repair`` wrote there; its repair.json names the problem, plans and packs."""
+    from inchworm.viewer.repair import view_repair
+
+    given = [option for option, value in (("--plan", args.plan), ("--mesh", args.mesh),
+                                          ("--actions", tuple(args.actions) != DEFAULT_PACKS),
+                                          ("--variant", args.variant != "caco")) if value]
+    if given:
+        raise UsageError(f"inchworm view: error: {given[0]} does not go with a repair directory: its repair.json "
+                         "names the problem, the plans, the packs and the variant")
+    return view_repair(args.problem, args.html, args.png, args.no_serve)
 
 
 def cmd_reach(args: argparse.Namespace) -> int:
@@ -303,7 +318,8 @@ def _add_actions(commands) -> None:
 
 def _add_views(commands) -> None:
     """``view`` and ``reach``: the structures and the reach map in meshcat."""
-    view = commands.add_parser("view", help="show a problem and a plan in meshcat")
+    view = commands.add_parser("view", help="show a problem and a plan in meshcat, or a repair (a directory that "
+                                            "inchworm repair wrote)")
     _add_common(view)
     view.add_argument("--plan", default=None)
     view.add_argument("--html", default=None, metavar="FILE")
