@@ -29,6 +29,7 @@ class Panel:
     png: bytes
     width: int  # pixels
     height: int
+    text: tuple[str, ...] = ()  # the lines written on it (a legend: its labels)
 
 
 @lru_cache(maxsize=4)
@@ -36,10 +37,10 @@ def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
     return ImageFont.load_default(size=size)
 
 
-def _png(image: Image.Image) -> Panel:
+def _png(image: Image.Image, text: Sequence[str]) -> Panel:
     buffer = io.BytesIO()
     image.save(buffer, format="PNG")
-    return Panel(buffer.getvalue(), image.width, image.height)
+    return Panel(buffer.getvalue(), image.width, image.height, tuple(text))
 
 
 def _canvas(width: int, height: int) -> tuple[Image.Image, ImageDraw.ImageDraw]:
@@ -57,7 +58,7 @@ def text_panel(lines: Sequence[str], size: int = FONT_SIZE) -> Panel:
     image, draw = _canvas(width, line_height * len(lines) - ROW_GAP + 2 * PAD)
     for row, line in enumerate(lines):
         draw.text((PAD, PAD + row * line_height), line, font=font, fill=TEXT_RGB)
-    return _png(image)
+    return _png(image, lines)
 
 
 def legend_panel(styles: Sequence[Style], columns: int = 4, size: int = FONT_SIZE - 4) -> Panel:
@@ -78,4 +79,4 @@ def legend_panel(styles: Sequence[Style], columns: int = 4, size: int = FONT_SIZ
         else:
             draw.rectangle(box, fill=(*colour, round(255 * max(style.opacity, 0.45))), outline=(60, 60, 60, 255))
         draw.text((x + swatch + PAD, y), style.label, font=font, fill=TEXT_RGB)
-    return _png(image)
+    return _png(image, [s.label for s in styles])
