@@ -12,6 +12,11 @@ import io
 import json
 import re
 import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +25,8 @@ import trimesh
 from PIL import Image
 
 import inchworm
-from conftest import EXAMPLES, assert_refused, run_cli
+from conftest import EXAMPLES, assert_refused, child_processes, run_cli
+from inchworm.processes import alive
 from inchworm.errors import InputError, PlanRejected
 from inchworm.model.problem import load_problem
 from inchworm.model.site import site_after, site_text
@@ -343,3 +349,36 @@ def test_exported_mesh_of_a_site_holds_its_failed_robot(tmp_path):
     assert mesh.volume == pytest.approx(meshes.robot_volume(), rel=1e-4)
     colours = {tuple(c[:3]) for c in mesh.visual.face_colors}
     assert colours == {tuple(round(255 * c) for c in palette.FAILED.rgb)}
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+def test_live_server_shows_the_repair_then_stops(repair_dir, repaired_labels):
+    command = [sys.executable, "-m", "inchworm.cli.main", "view", str(repair_dir)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines: list[str] = []
+        reader = threading.Thread(target=lambda: lines.append(process.stdout.readline()), daemon=True)
+        reader.start()
+        reader.join(60)
+        assert lines and re.search(r"http://127\.0\.0\.1:\d+/", lines[0]), f"no URL: {lines}"
+        last = AT + 1 + len(repaired_labels)
+        with Browser(*SIZE) as browser:
+            browser.open(re.search(r"http://\S+", lines[0])[0])
+            labels = ("Object.keys(viewer.scene_tree.find(['Cameras', 'default', 'rotated', '<object>', "
+                      "'inchworm_hud', 'labels']).children).length")
+            deadline = time.monotonic() + 30
+            while browser.evaluate(labels) < last + 1 or not _colour(browser, "site", f"{AT + 1:04d}-{last:04d}",
+                                                                     "failed"):
+                assert time.monotonic() < deadline, "the live page did not receive the repair"
+                time.sleep(0.2)
+            assert _colour(browser, "site", f"{AT + 1:04d}-{last:04d}", "failed") == [_hex(palette.FAILED)]
+        servers = child_processes(process.pid)
+        assert servers, "the meshcat server runs as a child process"
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=15) == 0
+        assert all(not alive(pid) for pid in servers), "the meshcat server was left running"
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()

@@ -39,7 +39,6 @@ FIELDS = ("problem", "plan", "actions", "variant", "at", "failed", "jammed", "si
 class Repair:
     """A repair directory read and checked: both tasks, the faults, and the states of both plans."""
 
-    file: str  # the repair.json read
     original: CompiledTask
     site: CompiledTask
     at: int
@@ -214,7 +213,7 @@ def read_repair(directory: str | Path) -> Repair:
     _check_faults(fields, site.problem, before[-1], at, failed, jammed)
     repair_steps = site.reader().read(repaired)
     after = _replayed(site.problem, repair_steps, repaired)
-    return Repair(fields.file, original, site, at, failed, jammed, before, tuple(s.label for s in steps[:at]),
+    return Repair(original, site, at, failed, jammed, before, tuple(s.label for s in steps[:at]),
                   after, tuple(s.label for s in repair_steps), kept, replanned, lost)
 
 
