@@ -22,20 +22,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from conftest import EXAMPLES, assert_refused, child_processes, run_cli
 from PIL import Image
+from test_viewer import REACH10_LABELS, REACH10_PLAN
 
 import inchworm
-from conftest import EXAMPLES, assert_refused, child_processes, run_cli
-from inchworm.processes import alive
 from inchworm.errors import InputError, PlanRejected
 from inchworm.model.problem import load_problem
 from inchworm.model.site import site_after, site_text
+from inchworm.processes import alive
 from inchworm.simulator import initial_state, replay
 from inchworm.viewer import meshes, palette
 from inchworm.viewer.browser import Browser
 from inchworm.viewer.repair import read_repair, repair_scene
 from inchworm.viewer.scene import Scene, build_scene
-from test_viewer import REACH10_LABELS, REACH10_PLAN
 
 SIZE = (1280, 800)
 AT = 8  # r3 stands on the line after step 8 (it entered at step 6)
@@ -186,7 +186,8 @@ def _at(text: str, needle: str) -> str:
     ({"at": -1}, '"at": |-1', "'at' must be the number of original steps applied"),
     ({"at": True}, '"at": |true', "'at' must be the number"),
     ({"at": 13}, '"at": |13', "step 13 is past the end of the plan, which has 12 steps"),
-    ({"at": 7}, '"site": "|site.yaml"', "after step 7 of the plan a robot stands at (4,0,1)..(4,3,1), where site.yaml has none"),
+    ({"at": 7}, '"site": "|site.yaml"',
+     "after step 7 of the plan a robot stands at (4,0,1)..(4,3,1), where site.yaml has none"),
     ({"failed": "r3"}, '"failed": "|r3"', "'failed' must be a list of robot names"),
     ({"failed": ["r9"]}, '"|r9"', "r9 is not a failed robot of site.yaml"),
     ({"jammed": [4]}, '"jammed": [\n  |4', "site.yaml has 2 apertures, numbered from 0: there is no aperture 4"),
