@@ -32,6 +32,7 @@ from inchworm.model.problem import load_problem
 from inchworm.model.site import site_after, site_text
 from inchworm.processes import alive
 from inchworm.simulator import initial_state, replay
+from inchworm.simulator.schedule_file import dumps
 from inchworm.viewer import meshes, palette
 from inchworm.viewer.browser import Browser
 from inchworm.viewer.repair import read_repair, repair_scene
@@ -99,7 +100,7 @@ def _expected_titles(labels: list[str]) -> list[str]:
     total = AT + len(labels)
     titles = ["two-doors.yaml: initial state"]
     titles += [f"two-doors.yaml: step {k}/{total}  {REACH10_LABELS[k - 1]}" for k in range(1, AT + 1)]
-    titles += ["two-doors.yaml: step 8: r3 fails, aperture 1 jams"]
+    titles += ["two-doors.yaml: step 8: r3 fails, aperture 2 jams"]  # index 1: the second, as --jam 2 names it
     titles += [f"two-doors.yaml: step {AT + j}/{total}  repaired {j}/{len(labels)}  {label}"
                for j, label in enumerate(labels, 1)]
     return ["inchworm · " + t for t in titles]
@@ -190,8 +191,8 @@ def _at(text: str, needle: str) -> str:
      "after step 7 of the plan a robot stands at (4,0,1)..(4,3,1), where site.yaml has none"),
     ({"failed": "r3"}, '"failed": "|r3"', "'failed' must be a list of robot names"),
     ({"failed": ["r9"]}, '"|r9"', "r9 is not a failed robot of site.yaml"),
-    ({"jammed": [4]}, '"jammed": [\n  |4', "site.yaml has 2 apertures, numbered from 0: there is no aperture 4"),
-    ({"jammed": [0]}, '"jammed": [\n  |0', "aperture 0 is not closed in site.yaml"),
+    ({"jammed": [4]}, '"jammed": [\n  |4', "site.yaml has 2 apertures, so no index 4"),
+    ({"jammed": [0]}, '"jammed": [\n  |0', "aperture 1 (index 0) is not closed in site.yaml"),
     ({"variant": "cacao"}, '"|cacao"', "unknown variant 'cacao'"),
     ({"actions": ["nopack"]}, '"|nopack"', "no such action pack"),
     ({"actions": []}, '"actions": |[]', "'actions' must be a list of action pack names, at least one"),
@@ -220,6 +221,18 @@ def test_malformed_and_missing_repair_files_are_one_line(repair_dir, tmp_path):
     (bad / "repair.json").unlink()
     with pytest.raises(InputError, match=re.escape(f"{bad / 'repair.json'}:1:1: cannot read repair file")):
         read_repair(bad)
+
+
+def test_a_schedule_as_the_original_plan_is_taken_step_by_step_in_its_order(repair_dir, repaired_labels, tmp_path):
+    """``inchworm repair`` takes a schedule too; its ``at`` then counts the steps of the first time steps."""
+    fields = json.loads((repair_dir / "repair.json").read_text())
+    schedule = tmp_path / "schedule.json"
+    schedule.write_text(dumps(inchworm.load(fields["problem"]).schedule(Path(fields["plan"]))))
+    moved = tmp_path / "moved"
+    _rewrite(repair_dir, moved, plan=str(schedule))
+    repair = read_repair(moved)
+    assert repair.before_labels == tuple(REACH10_LABELS[:AT])  # time steps [1] [2] [3] [4] [5, 6] [7] [8] ...
+    assert list(repair_scene(moved).titles) == _expected_titles(repaired_labels)
 
 
 def test_a_repaired_plan_that_does_not_fit_the_site_is_rejected_like_validate(repair_dir, tmp_path):

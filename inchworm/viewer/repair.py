@@ -24,7 +24,7 @@ from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem, load_problem
 from inchworm.model.state import State, Step
 from inchworm.simulator import replay
-from inchworm.simulator.schedule_file import is_schedule_file
+from inchworm.simulator.schedule_file import is_schedule_file, read_schedule
 
 if TYPE_CHECKING:
     from inchworm.viewer.scene import Frame, Scene
@@ -171,10 +171,10 @@ def _check_faults(fields: _Fields, site: Problem, state: State, at: int, failed:
                                                  f"not where the plan left it, {_describe(robots[robot])}")
     for index, aperture in enumerate(jammed):
         if aperture >= len(site.apertures):
-            raise fields.fail(["jammed", index], f"{name} has {len(site.apertures)} apertures, numbered from 0: "
-                                                 f"there is no aperture {aperture}")
+            raise fields.fail(["jammed", index], f"'jammed' holds aperture indices, from 0: {name} has "
+                                                 f"{len(site.apertures)} apertures, so no index {aperture}")
         if not site.apertures[aperture].closed:
-            raise fields.fail(["jammed", index], f"aperture {aperture} is not closed in {name}")
+            raise fields.fail(["jammed", index], f"aperture {aperture + 1} (index {aperture}) is not closed in {name}")
 
 
 def _replayed(problem: Problem, steps: list[Step], plan: Path, upto: int | None = None) -> tuple[State, ...]:
@@ -183,6 +183,13 @@ def _replayed(problem: Problem, steps: list[Step], plan: Path, upto: int | None 
     if not result.ok:
         raise PlanRejected(result, [s.label for s in steps], str(plan))
     return result.states
+
+
+def _plan_steps(task: CompiledTask, plan: Path) -> list[Step]:
+    """A plan file's steps, or a schedule's in its order (time step by time step), as ``inchworm repair`` counts them."""
+    if is_schedule_file(plan):
+        return [step for layer in read_schedule(plan, task.reader(), task.variant.name).layers for step in layer]
+    return task.reader().read(plan)
 
 
 def read_repair(directory: str | Path) -> Repair:
@@ -201,10 +208,8 @@ def read_repair(directory: str | Path) -> Repair:
     site_file, repaired = fields.path("site"), fields.path("repaired")
     kept, replanned = fields.count("kept", "a number of steps"), fields.count("replanned", "a number of steps")
     lost = fields.strings("lost", "robot names")
-    if is_schedule_file(plan):
-        raise fields.fail(["plan"], "'plan' must be a plan file, one ground action per line, not a schedule")
     original = _compile(fields, problem, actions, variant)
-    steps = original.reader().read(plan)
+    steps = _plan_steps(original, plan)
     if at > len(steps):
         raise fields.fail(["at"], f"step {at} is past the end of the plan, which has {len(steps)} steps")
     before = _replayed(original.problem, steps, plan, at)
@@ -218,12 +223,13 @@ def read_repair(directory: str | Path) -> Repair:
 
 
 def _fault(repair: Repair) -> str:
-    """``r3 fails``, ``r3, r5 fail, aperture 1 jams``."""
+    """``r3 fails``, ``r3, r5 fail, aperture 2 jams``: apertures by their number in the problem file, from 1, as
+    ``inchworm repair --jam`` takes them."""
     said = []
     if repair.failed:
         said.append(", ".join(repair.failed) + (" fails" if len(repair.failed) == 1 else " fail"))
     if repair.jammed:
-        numbers = ", ".join(map(str, repair.jammed))
+        numbers = ", ".join(str(index + 1) for index in repair.jammed)
         said.append(f"aperture {numbers} jams" if len(repair.jammed) == 1 else f"apertures {numbers} jam")
     return ", ".join(said) or "the site as it stands"
 
