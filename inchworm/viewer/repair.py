@@ -245,7 +245,7 @@ def repair_frames(repair: Repair) -> list[Frame]:
     frames += [Frame(original, state, f"{name}: step {k}/{total}  {label}")
                for k, (state, label) in enumerate(zip(repair.before[1:], repair.before_labels), 1)]
     lost = ", ".join(repair.lost) or "none"
-    note = f"repair: {repair.kept} steps kept, {repair.replanned} replanned, robots lost: {lost}"
+    note = f"repair: {repair.kept} step{'s' * (repair.kept != 1)} kept, {repair.replanned} replanned, robots lost: {lost}"
     frames.append(Frame(site, repair.after[0], f"{name}: step {at}: {_fault(repair)}", note))
     frames += [Frame(site, state, f"{name}: step {at + j}/{total}  repaired {j}/{repaired}  {label}")
                for j, (state, label) in enumerate(zip(repair.after[1:], repair.after_labels), 1)]
