@@ -39,18 +39,21 @@ def _auto(task: CompiledTask, options: PlanOptions) -> Found:
 PLANNERS: dict[str, Planner] = {"auto": _auto, "assembly": _assembly, "fd": _fd}
 
 
-def find_plan(task: CompiledTask, options: PlanOptions) -> Found:
-    """Run the planner the options name; raises NoPlanError, LimitError or PlannerError."""
+def find_plan(task: CompiledTask, options: PlanOptions, precheck: bool = True) -> Found:
+    """Run the planner the options name; raises NoPlanError, LimitError or PlannerError.
+
+    ``precheck``: first the relaxation's proof of an unreachable goal (``refuse_unreachable``)."""
     planner = PLANNERS.get(options.planner)
     if planner is None:
         known = ", ".join(sorted(PLANNERS))
         raise InputError(Position("<planner>", 1, 1), f"unknown planner '{options.planner}' (known: {known})")
     configuration(options.search, options.fd_alias, options.fd_search)  # a bad one is refused whoever plans
-    _refuse_unreachable(task, options)
+    if precheck:
+        refuse_unreachable(task, options)
     return planner(task, options)
 
 
-def _refuse_unreachable(task: CompiledTask, options: PlanOptions) -> None:
+def refuse_unreachable(task: CompiledTask, options: PlanOptions) -> None:
     """NoPlanError with the reason when the relaxation proves a goal part never holds (docs/assembly.md).
 
     It runs in a forked child: the planners' children, forked next, must not inherit the heap its arrays

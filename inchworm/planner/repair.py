@@ -18,12 +18,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from inchworm.compiler.task import CompiledTask
-from inchworm.errors import InchwormError, InputError, LimitError, NoPlanError, PlanRejected, Position
+from inchworm.errors import InputError, LimitError, NoPlanError, PlanRejected, Position
 from inchworm.model.geometry import Cell, Pose, parse_cell, pose_of
 from inchworm.model.problem import Problem, site_conflict
 from inchworm.model.site import site_after
 from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state, successor
-from inchworm.planner import find_plan
+from inchworm.planner import find_plan, refuse_unreachable
 from inchworm.planner.base import PlanOptions
 from inchworm.simulator.lattice import apply, replay
 
@@ -60,6 +60,10 @@ class Repair:
         how = f", the rest by {self.detail}" if self.planner else ""
         return (f"repair after step {self.at}: {self.kept} steps kept, {self.replanned} replanned, "
                 f"robots lost: {lost}{jammed} ({len(self.steps)} steps in {self.seconds:.2f} s{how})")
+
+
+KEPT_SHARE = 0.5  # of the time left: planning on from the kept steps, before planning from the site itself
+KEPT_SECONDS = 30.0  # the same without a time limit
 
 
 def _where(option: str) -> Position:
@@ -275,6 +279,10 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
     conflict = site_conflict(site)
     if conflict is not None:
         raise NoPlanError(f"no repair: after the faults, {conflict}")
+    try:
+        refuse_unreachable(replace(task, problem=site), options)
+    except NoPlanError as error:
+        raise NoPlanError(f"no repair after step {at}: {error}") from None
     kept = keep_steps(task, steps, at, site)
 
     def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "") -> Repair:
@@ -292,18 +300,17 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
         if more is not None and goal_reached(site, replay(site, list(kept.steps) + more, require_goal=False).states[-1]):
             return done(kept.steps, more, "redelivery",
                         f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s")
-    attempts = [(kept.steps, kept.states[-1])] + ([((), initial_state(site))] if kept.steps else [])
-    failure: InchwormError | None = None
-    for prefix, state in attempts:
-        rest = replace(task, problem=site_after(site, state, path=site.path))
+    if kept.steps:  # the rest from where the kept steps leave the site, in at most a share of the time
+        left = options.remaining()
+        share = KEPT_SHARE * left if left is not None else KEPT_SECONDS
         try:
-            found = find_plan(rest, options)
-        except (NoPlanError, LimitError) as error:
-            failure = error
-            if isinstance(error, LimitError) or not prefix:
-                break
-            continue
-        return done(prefix, found.steps, found.planner, found.detail)
-    if isinstance(failure, NoPlanError):
-        raise NoPlanError(f"no repair after step {at}: {failure}", failure.proof)
-    raise failure or LimitError("no repair: no time was left to plan")
+            found = find_plan(replace(task, problem=site_after(site, kept.states[-1], path=site.path)),
+                              replace(options, time_limit=max(1.0, share), started=time.monotonic()), precheck=False)
+            return done(kept.steps, found.steps, found.planner, found.detail)
+        except (NoPlanError, LimitError):
+            pass  # the kept steps may have built round the gap: plan from the site itself
+    try:
+        found = find_plan(replace(task, problem=site), options, precheck=False)
+    except NoPlanError as error:
+        raise NoPlanError(f"no repair after step {at}: {error}", error.proof) from None
+    return done((), found.steps, found.planner, found.detail)
