@@ -15,16 +15,19 @@ import numpy as np
 import pytest
 
 from conftest import EXAMPLES, run_cli
-from inchworm.authoring.fdr_equal import Sas, compare_fdr, explore, translate
+from sites import random_sites
+from inchworm.authoring.differential import grounded
+from inchworm.authoring.fdr_equal import Sas, compare_fdr, explore, named_atoms, translate
 from inchworm.compiler import pddl
 from inchworm.compiler.fdr import fdr_text, write_fdr
-from inchworm.compiler.naming import PlanReader
+from inchworm.compiler.naming import PlanReader, variant_steps
 from inchworm.compiler.reachability import fit_mask, layouts_of, space_of
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import load_actions
 from inchworm.model.grounding import WorldMasks, ground_origins
 from inchworm.model.problem import load_problem
 from inchworm.planner.fast_downward import run_planner
+from inchworm.model.state import initial_state
 from inchworm.simulator import replay
 
 SMALL = {
@@ -263,15 +266,42 @@ def test_stats_and_names_match_the_file(variant, packs):
         assert reader.step(f"({op.name})", None).label == f"({op.name})"
 
 
+JAMMED = """
+    grid: [8, 8, 4]
+    robots: 2
+    apertures:
+      - {at: [0, 2, 1], axis: x, closed: true}
+      - {at: [0, 6, 1], axis: x}
+    structure:
+      - {at: [4, 2, 0], axis: y}
+    transit:
+      - {at: [0, 2, 1], axis: x}
+    failed:
+      - {at: [4, 4, 1], axis: y}
+    goal:
+      reach: [7, 3, 0]
+"""
+
+
 def test_fit_mask_is_ground_origins(make_problem, packs):
-    problem = make_problem(SMALL["structure8"])
-    for variant in (VARIANTS["caco"], VARIANTS["ncaco"]):
-        layouts = layouts_of(lifted_actions(packs["nudge"], variant), variant)
-        space = space_of(problem, layouts, variant)
-        masks = WorldMasks.of(problem, space.pad)
-        for layout in layouts:
-            expected = np.sort(space.flat(ground_origins(problem, layout.action.schema, masks)))
-            assert np.array_equal(np.flatnonzero(fit_mask(problem, layout, space, masks)), expected)
+    """Also on a site: a closed aperture takes no insertion, and nothing fits on a failed robot."""
+    for problem in (make_problem(SMALL["structure8"]), make_problem(JAMMED, "jammed.yaml")):
+        for variant in (VARIANTS["caco"], VARIANTS["ncaco"]):
+            layouts = layouts_of(lifted_actions(packs["nudge"], variant), variant)
+            space = space_of(problem, layouts, variant)
+            masks = WorldMasks.of(problem, space.pad)
+            for layout in layouts:
+                expected = np.sort(space.flat(ground_origins(problem, layout.action.schema, masks)))
+                fits = np.flatnonzero(fit_mask(problem, layout, space, masks))
+                assert np.array_equal(fits, expected)
+                if not problem.failed:
+                    continue
+                origins = [tuple(c) for c in space.coords(fits).tolist()]
+                if layout.draws:
+                    assert origins == ([(0, 6, 1)] if layout.action.schema.aperture_axis == 0 else [])
+                touched = {(o[0] + d[0], o[1] + d[1], o[2] + d[2]) for o in origins
+                           for d in layout.offsets() + layout.action.schema.after}
+                assert not touched & set(problem.failed_cells)
 
 
 @pytest.mark.slow
@@ -285,3 +315,116 @@ def test_cli_plan_via_fdr_end_to_end(tmp_path):
     assert checked.returncode == 0, checked.stderr
     compiled = run_cli("compile", EXAMPLES / "reach8.yaml", "--format", "fdr", "-o", tmp_path / "c")
     assert compiled.returncode == 0 and (tmp_path / "c" / "output.sas").read_text().startswith("begin_version\n3\n")
+
+
+# --- sites: transit robots, failed robots and closed apertures -------------------------------
+
+
+def _failed_or_closed_use(problem, sas: Sas, reader: PlanReader) -> list[str]:
+    """Operators that grip, enter or sweep a failed robot's cell, or insert at a closed aperture."""
+    failed = set(problem.failed_cells)
+    closed = {a.pose.origin for a in problem.apertures if a.closed}
+    bad = []
+    for op in sas.operators:
+        action = reader.step(f"({op.name})", None).action
+        touched = set(action.before + action.after + action.free + action.supported + action.occupied)
+        if touched & failed or (action.schema.draws_robot and action.origin in closed):
+            bad.append(op.name)
+    return bad
+
+
+def test_a_site_starts_where_it_stands_in_every_variant(packs, tmp_path):
+    """The initial state of our FDR is the PDDL init (transit robots on their cells and poses, named in the
+    agent variants), the operators applicable there are the simulator's steps, and no operator grips or
+    enters a failed robot or inserts at a closed aperture."""
+    seen = {"moving transit": 0, "failed": 0, "closed": 0}
+    lifted = {name: lifted_actions(packs["paper"], variant) for name, variant in VARIANTS.items()}
+    for problem in random_sites(4, 40, packs["paper"], tmp_path):
+        state = initial_state(problem)
+        seen["failed"] += bool(problem.failed)
+        seen["closed"] += any(a.closed for a in problem.apertures)
+        for name, variant in VARIANTS.items():
+            actions = lifted[name]
+            sas = Sas.parse(fdr_text(problem, actions, variant))
+            assert not _failed_or_closed_use(problem, sas, PlanReader(variant, actions))
+            if sas.trivial:
+                continue
+            for op in sas.operators:
+                assert all(0 <= x < len(sas.values[v]) for v, x in op.conditions + tuple(e[1:] for e in op.effects))
+            _, grounding = grounded(problem, tuple(packs["paper"]), variant)
+            steps = {s.label[1:-1] for s in variant_steps(actions, variant, grounding, state)}
+            assert {op for op, _ in sas.successors(sas.init)} == steps, name
+            atoms = sas.atoms()
+            true = {a for var, value in enumerate(sas.init) for a in atoms[var][value]}
+            expected = {str(a)[1:-1] for a in pddl.state_atoms(problem, state, variant)}
+            named = {a.replace(",", "").replace("(", " ").replace(")", "") for a in named_atoms(sas)}
+            assert {a.replace(",", "").replace("(", " ").replace(")", "") for a in true} == expected & named, name
+            if not variant.countable:
+                robots = [values[-1].split("(")[1].split(",")[0] for values in sas.values if "at_robot(" in values[-1]]
+                assert set(robots) <= {r.name for r in problem.transit} | set(state.outside)
+                moving = {op.name.split()[1] for op in sas.operators if not op.name.startswith("insert")}
+                seen["moving transit"] += len(moving & {r.name for r in problem.transit})
+    assert all(seen.values()), seen
+
+
+ON_THE_APERTURE = """
+    grid: [9, 1, 3]
+    robots: 2
+    apertures:
+      - {at: [0, 0, 1], axis: x}
+    structure:
+      - {at: [4, 0, 0], axis: x}
+    transit:
+      - {name: t1, at: [0, 0, 1], axis: x}
+    goal:
+      reach: [4, 0, 2]
+"""
+
+
+def test_a_robot_on_the_aperture_holds_it_until_it_leaves(make_problem, packs):
+    """Robots enter only once t1 has left the aperture; with a failed robot one step ahead it never does,
+    and then no insertion is written at all."""
+    free = make_problem(ON_THE_APERTURE)
+    stuck = make_problem(ON_THE_APERTURE.replace("    goal:", "    failed:\n      - {at: [5, 0, 1], axis: x}\n    goal:"),
+                         "stuck.yaml")
+    for name, variant in VARIANTS.items():
+        actions = lifted_actions(packs["paper"], variant)
+        for problem in (free, stuck):
+            sas = Sas.parse(fdr_text(problem, actions, variant))
+            inserts = [op for op in sas.operators if op.name.startswith("insert")]
+            assert bool(inserts) == (problem is free), name
+            _, grounding = grounded(problem, tuple(packs["paper"]), variant)
+            steps = {s.label[1:-1] for s in variant_steps(actions, variant, grounding, initial_state(problem))}
+            assert {op for op, _ in sas.successors(sas.init)} == steps and steps, name
+
+
+@pytest.mark.slow
+@pytest.mark.fd
+def test_sites_agree_with_the_translator_and_their_plans_replay(packs, tmp_path):
+    """On random sites, every variant: the same transition system as the translator's task, Fast Downward finds
+    a plan on ours exactly when it finds one on the translator's, and each plan replays in the simulator."""
+    seen = {"solved": 0, "unsolvable": 0, "transit robot moved": 0, "failed": 0, "closed": 0}
+    lifted = {name: lifted_actions(packs["paper"], variant) for name, variant in VARIANTS.items()}
+    for number, problem in enumerate(random_sites(6, 5, packs["paper"], tmp_path)):
+        seen["failed"] += bool(problem.failed)
+        seen["closed"] += any(a.closed for a in problem.apertures)
+        for name, variant in VARIANTS.items():
+            work = tmp_path / f"{number}-{name}"
+            work.mkdir()
+            result = compare_fdr(problem, lifted[name], variant, work, limit=50_000)
+            assert result.difference is None, (problem.path, name, result.difference)
+            assert all(a.startswith("at_robot(") and not variant.countable for a in result.dropped), result.dropped
+            ours = work / "ours.sas"
+            ours.write_text(fdr_text(problem, lifted[name], variant))
+            plans = [run_planner([sas], "astar-blind", time_limit=60).plan for sas in (ours, work / "output.sas")]
+            assert (plans[0] is None) == (plans[1] is None), (problem.path, name)
+            for plan in plans:
+                if plan is not None:
+                    steps = [PlanReader(variant, lifted[name]).step(line, None) for line in plan]
+                    checked = replay(problem, steps)
+                    assert checked.ok, (problem.path, name, checked.reason)
+            seen["solved" if plans[0] is not None else "unsolvable"] += 1
+            if plans[0] and not variant.countable:
+                names = {r.name for r in problem.transit}
+                seen["transit robot moved"] += any(line.split()[1] in names for line in plans[0])
+    assert seen["solved"] >= 8 and seen["unsolvable"] >= 4 and all(seen.values()), seen

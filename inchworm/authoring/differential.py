@@ -32,9 +32,14 @@ def _ground(problem: Problem, schemas: tuple) -> Grounding:
 
 
 @lru_cache(maxsize=8)
+def _lifted(specs: tuple, variant: Variant) -> tuple[LiftedAction, ...]:
+    return lifted_actions(specs, variant)
+
+
+@lru_cache(maxsize=8)
 def grounded(problem: Problem, specs: tuple, variant: Variant) -> tuple[tuple[LiftedAction, ...], Grounding]:
     """The variant's lifted actions and their grounding (shared by the variants with the same schemas)."""
-    actions = lifted_actions(specs, variant)
+    actions = _lifted(specs, variant)
     return actions, _ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
 
 

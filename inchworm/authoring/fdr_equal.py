@@ -84,8 +84,11 @@ class Sas:
     @staticmethod
     def parse(text: str) -> Sas:
         read = _Reader(text)
-        for word in ("begin_version", "3", "end_version", "begin_metric", "0", "end_metric"):
+        for word in ("begin_version", "3", "end_version", "begin_metric"):
             read.expect(word)
+        if read.take() not in ("0", "1"):  # the translator's trivial tasks say 1; every cost is checked to be 1
+            raise SasFormatError("the metric flag is neither 0 nor 1")
+        read.expect("end_metric")
         values, layers = [], []
         for index in range(int(read.take())):
             read.expect("begin_variable")
@@ -115,6 +118,11 @@ class Sas:
         if any(line != "" for line in read.lines):
             raise SasFormatError("text after the last axiom")
         return Sas(tuple(values), tuple(layers), init, goal, operators, tuple(axioms))
+
+    @property
+    def trivial(self) -> bool:
+        """The one-variable task written when the goal always or never holds."""
+        return len(self.values) == 1 and self.values[0][0] == "Atom dummy(val1)"
 
     def derive(self, state: tuple[int, ...]) -> list[int]:
         """The state with its derived variables evaluated, layer by layer."""
@@ -236,6 +244,12 @@ def compare_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
     ours = Sas.parse(fdr_text(problem, actions, variant))
     with tempfile.TemporaryDirectory(prefix="inchworm-fdr-") as scratch:
         theirs = Sas.parse(translate(problem, actions, variant, Path(workdir or scratch)))
+    if ours.trivial:  # the goal holds in every state, or in none the relaxation reaches
+        _, goals, states = explore(theirs, set(), limit)
+        solvable = ours.is_goal(ours.init)
+        return FdrComparison(states, 0, len(goals), None if bool(goals) == solvable else
+                             f"the direct FDR's trivial task is {'' if solvable else 'un'}solvable, "
+                             "the translator's is not")
     count = len(ours.operators)
     only_ours = sorted({op.name for op in ours.operators} - {op.name for op in theirs.operators})
     if only_ours:

@@ -25,7 +25,6 @@ from inchworm.compiler.naming import Signature, coord_name, count_name
 from inchworm.compiler.reachability import ORIGIN, Layout
 from inchworm.compiler.variants import LiftedAction, Variant, angle_names
 from inchworm.model.problem import Problem
-from inchworm.model.state import robot_names
 
 CHUNK = 1 << 15
 HEADER = "begin_version\n3\nend_version\nbegin_metric\n0\nend_metric\n"
@@ -61,44 +60,47 @@ class _Lines:
 
     def _cells(self, line) -> tuple[np.ndarray, np.ndarray]:
         e = self.enc
-        rows = zip(e.cell_var[e.cells].tolist(), e.transit_value[e.cells].tolist(),
+        rows = zip(e.cell_var[e.cells].tolist(), e.empty_value[e.cells].tolist(), e.transit_value[e.cells].tolist(),
                    e.structure_value[e.cells].tolist(), e.connector_var[e.cells].tolist())
-        return _table([line(v, t, s, d) for v, t, s, d in rows])
+        return _table([line(v, x, t, s, d) for v, x, t, s, d in rows])
 
     def _poses(self, line) -> tuple[np.ndarray, np.ndarray]:
         return _table([line(v) for v in self.enc.pose_id[self.enc.poses].tolist()])
 
+    # A cell that is never empty (a transit robot's that no action leaves) is never entered, swept or
+    # left: relaxed reachability fires no such action. It always holds a connector.
     @cached_property
     def empty(self):
-        return self._cells(lambda v, t, s, d: f"{v} 0\n")
+        return self._cells(lambda v, x, t, s, d: f"{v} {x}\n")
 
     @cached_property
     def transit(self):
-        return self._cells(lambda v, t, s, d: f"{v} {t}\n" if t >= 0 else "")
+        return self._cells(lambda v, x, t, s, d: f"{v} {t}\n" if t >= 0 else "")
 
     @cached_property
     def support(self):
-        return self._cells(lambda v, t, s, d: f"{v} {s}\n" if s >= 0 else "")
+        return self._cells(lambda v, x, t, s, d: f"{v} {s}\n" if s >= 0 else "")
 
     @cached_property
     def connector(self):
-        return self._cells(lambda v, t, s, d: f"{d} 1\n" if d >= 0 else f"{v} {s if s >= 0 else t}\n")
+        return self._cells(lambda v, x, t, s, d: f"{d} 1\n" if d >= 0 else
+                           "" if x < 0 else f"{v} {s if s >= 0 else t}\n")
 
     @cached_property
     def leave(self):
-        return self._cells(lambda v, t, s, d: f"0 {v} {t} 0\n" if t >= 0 else "")
+        return self._cells(lambda v, x, t, s, d: f"0 {v} {t} {x}\n" if t >= 0 else "")
 
     @cached_property
     def enter(self):
-        return self._cells(lambda v, t, s, d: f"0 {v} 0 {t}\n" if t >= 0 else "")
+        return self._cells(lambda v, x, t, s, d: f"0 {v} {x} {t}\n" if t >= 0 else "")
 
     @cached_property
     def place(self):
-        return self._cells(lambda v, t, s, d: f"0 {v} 0 {s}\n" if s >= 0 else "")
+        return self._cells(lambda v, x, t, s, d: f"0 {v} {x} {s}\n" if s >= 0 else "")
 
     @cached_property
     def settle(self):
-        return self._cells(lambda v, t, s, d: f"0 {v} {t} {s}\n" if t >= 0 and s >= 0 else "")
+        return self._cells(lambda v, x, t, s, d: f"0 {v} {t} {s}\n" if t >= 0 and s >= 0 else "")
 
     @cached_property
     def pose_off(self):
@@ -108,13 +110,20 @@ class _Lines:
     def pose_on(self):
         return self._poses(lambda v: f"0 {v} 0 1\n")
 
+    def _values(self, end: str) -> np.ndarray:
+        """Agents, per robot class and pose rank: the pose's value in that class's variables, then ``end``."""
+        table = np.full(self.enc.class_value.shape, "", dtype=object)
+        for c, row in enumerate(self.enc.class_value.tolist()):
+            table[c] = [f"{v}{end}" if v >= 0 else "" for v in row]
+        return table
+
     @cached_property
     def value_space(self):
-        return self._poses(lambda v: f"{v} ")[0]
+        return self._values(" ")
 
     @cached_property
     def value_line(self):
-        return self._poses(lambda v: f"{v}\n")[0]
+        return self._values("\n")
 
 
 @lru_cache(maxsize=None)
@@ -192,10 +201,9 @@ class _Writer:
 
     @cached_property
     def per_robot(self) -> tuple[np.ndarray, np.ndarray]:
-        """Agent variants, per robot index: its name in operator names, and its effect line's start."""
-        robots = range(self.enc.heads)
-        return (np.array([f"r{r + 1} " for r in robots], dtype=object),
-                np.array([f"0 {r} " for r in robots], dtype=object))
+        """Agent variants, per robot variable: the robot's name in operator names, and its effect line's start."""
+        return (np.array([f"{name} " for name in self.enc.robots], dtype=object),
+                np.array([f"0 {r} " for r in range(len(self.enc.robots))], dtype=object))
 
     @cached_property
     def per_count(self) -> tuple[np.ndarray, np.ndarray]:
@@ -204,28 +212,33 @@ class _Writer:
         return (np.array([f"{count_name(k)} {count_name(k - 1)}\n" for k in counts], dtype=object),
                 np.array([f"0 0 {k} {k - 1}\n" for k in counts], dtype=object))
 
-    def extras(self, layout: Layout) -> np.ndarray | None:
-        """Robot indices (agents) or robots outside (countable insertions) to repeat each action for."""
-        if self.enc.agents:
-            return np.arange(self.enc.heads)
+    def ground(self, layout: Layout, origins: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The operators of a layout: their origins, and their robot variables (agents) or robots outside
+        (countable insertions); by origin, then robot."""
+        enc = self.enc
+        if not enc.agents:
+            if not layout.draws:
+                return origins, None
+            extras = np.arange(enc.problem.robots, 0, -1)
+            return np.repeat(origins, len(extras)), np.tile(extras, len(origins))
         if layout.draws:
-            return np.arange(self.enc.problem.robots, 0, -1)
-        return None
+            robots = np.array(enc.outside, dtype=np.int64)
+            return np.repeat(origins, len(robots)), np.tile(robots, len(origins))
+        space = enc.reach.space
+        rank = self.lines.pose_rank[(origins + space.delta(layout.before[0])) * space.angles + layout.before[1]]
+        may = enc.class_value[:, rank] >= 0  # (class, origin): the class reaches the mover's pose
+        at, robot = np.nonzero(may[enc.robot_class].T)
+        return origins[at], robot
 
     def operator_count(self) -> int:
         total = 0
         for layout, origins in zip(self.enc.reach.layouts, self.enc.reach.origins):
-            extras = self.extras(layout)
-            total += len(origins) * (1 if extras is None else len(extras))
+            total += len(self.ground(layout, origins)[0])
         return total
 
     def operators(self) -> None:
         for layout, origins in zip(self.enc.reach.layouts, self.enc.reach.origins):
-            extras = self.extras(layout)
-            if extras is None:
-                at, extra = origins, None
-            else:
-                at, extra = np.repeat(origins, len(extras)), np.tile(extras, len(origins))
+            at, extra = self.ground(layout, origins)
             template = _Template.of(layout, self.enc, self.names)
             for start in range(0, len(at), CHUNK):
                 self.block(template, at[start:start + CHUNK], None if extra is None else extra[start:start + CHUNK])
@@ -272,8 +285,9 @@ class _Writer:
         """Agent variants: the mover's variable goes from outside or its pose to its new pose."""
         space, lines = self.enc.reach.space, self.lines
         pose = lambda rep: lines.pose_rank[(at + space.delta(rep[0])) * space.angles + rep[1]]  # noqa: E731
-        before = "0 " if layout.before is None else lines.value_space[pose(layout.before)]
-        return self.per_robot[1][robots] + before + lines.value_line[pose(layout.after)]
+        kind = self.enc.robot_class[robots]
+        before = "0 " if layout.before is None else lines.value_space[kind, pose(layout.before)]
+        return self.per_robot[1][robots] + before + lines.value_line[kind, pose(layout.after)]
 
     def variables(self) -> None:
         enc, space, problem = self.enc, self.enc.reach.space, self.enc.problem
@@ -283,17 +297,19 @@ class _Writer:
         pose_cells = many_args(space.coords(enc.poses // space.angles), problem.size)
         pose_args = [f"{c}, {angles[a]}" for c, a in zip(pose_cells, (enc.poses % space.angles).tolist())]
         if enc.agents:
-            for r, robot in enumerate(robot_names(problem.robots)):
-                values = [f"Atom is_outside({robot})"] + [f"Atom at_robot({robot}, {a})" for a in pose_args]
+            outside = set(enc.outside)
+            for r, robot in enumerate(enc.robots):
+                values = [f"Atom is_outside({robot})"] if r in outside else []
+                values += [f"Atom at_robot({robot}, {pose_args[k]})" for k in enc.domain(r).tolist()]
                 out.write(_variable(r, -1, values))
         elif enc.heads:
             out.write(_variable(0, -1, [f"Atom is_outside({count_name(k)})" for k in range(problem.robots + 1)]))
-        rows = zip(many_args(space.coords(enc.cells), problem.size), enc.transit_value[enc.cells].tolist(),
-                   enc.structure_value[enc.cells].tolist())
+        rows = zip(many_args(space.coords(enc.cells), problem.size), enc.empty_value[enc.cells].tolist(),
+                   enc.transit_value[enc.cells].tolist(), enc.structure_value[enc.cells].tolist())
         out.write("".join(
-            _variable(enc.heads + i, -1, [f"NegatedAtom dyn_at({c})"] + ([f"Atom dyn_at({c})"] if t >= 0 else [])
-                      + ([f"Atom supported({c})"] if s >= 0 else []))
-            for i, (c, t, s) in enumerate(rows)))
+            _variable(enc.heads + i, -1, ([f"NegatedAtom dyn_at({c})"] if x >= 0 else [])
+                      + ([f"Atom dyn_at({c})"] if t >= 0 else []) + ([f"Atom supported({c})"] if s >= 0 else []))
+            for i, (c, x, t, s) in enumerate(rows)))
         if not enc.agents:
             base = enc.heads + len(enc.cells)
             out.write("".join(_variable(base + i, -1, [f"NegatedAtom at_robot({a})", f"Atom at_robot({a})"])
@@ -302,10 +318,20 @@ class _Writer:
             out.write(_variable(enc.first_derived + i, 0, [f"NegatedAtom {d.name}", f"Atom {d.name}"]))
 
     def state(self) -> None:
+        """Robots outside, the site's transit robots on their cells and poses, every other cell empty."""
         enc = self.enc
         values = ["0"] * enc.variables
-        if enc.heads and not enc.agents:
+        if enc.agents:
+            values[:enc.heads] = [str(v) for v in enc.robot_start]
+        elif enc.heads:
             values[0] = str(enc.problem.robots)
+        for c in enc.start_cells.tolist():
+            if enc.cell_var[c] >= 0:
+                values[enc.cell_var[c]] = str(enc.transit_value[c])
+        if not enc.agents:
+            for p in enc.start_poses.tolist():
+                if enc.pose_id[p] >= 0:
+                    values[enc.pose_id[p]] = "1"
         self.out.write("begin_state\n" + "\n".join(values) + "\nend_state\n")
 
     def axioms(self) -> int:

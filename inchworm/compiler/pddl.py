@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from inchworm.compiler.naming import Signature, coord_name, count_name, offset_param
 from inchworm.compiler.variants import (
-    CANONICAL_ANGLES, DIRECTED_ANGLES, LiftedAction, Variant, angle_names, direction_between, pose_reps,
+    CANONICAL_ANGLES, LiftedAction, Variant, angle_names, pose_reps, robot_rep,
 )
 from inchworm.dsl.expressions import AXES
 from inchworm.errors import escape
@@ -191,12 +191,7 @@ def goal_conditions(problem: Problem, variant: Variant, state: State | None = No
 
 def _robot_fact(robot: Robot, variant: Variant) -> Atom:
     """at_robot for a simulator robot: canonical origin, or connector 1 and its direction."""
-    if variant.canonical:
-        pose = robot.pose
-        cell, angle = pose.origin, CANONICAL_ANGLES[pose.axis]
-    else:
-        cell = robot.cells[0]
-        angle = DIRECTED_ANGLES[direction_between(robot.cells[0], robot.cells[1])]
+    cell, angle = robot_rep(robot.cells, variant)
     who = () if variant.countable else (robot.name,)
     return Atom("at_robot", who + _cell_args(cell) + (angle,))
 

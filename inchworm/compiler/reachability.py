@@ -2,7 +2,11 @@
 
 Facts are cells that may hold a transit connector, cells an action may turn into
 structure, and poses an action may put a robot at (``at_robot`` of the variant). Rails and
-placed structure are ``fixed``: supported from the start and forever. Every ground action
+placed structure are ``fixed``: supported from the start and forever. The site's transit
+robots start reached: their cells hold transit connectors and their poses ``at_robot``; each
+of their cells is also a fact "may be empty", reached only when an action leaves it, and an
+action that enters or sweeps such a cell needs it (every other cell is empty at the start,
+so it needs no fact). Every ground action
 counts its preconditions not yet reached. When a fact is first reached, the actions it may
 enable are found by subtracting the precondition's offset from the fact's index (the grid
 is padded, so no offset wraps); those whose count drops to zero fire and add their effects.
@@ -12,12 +16,12 @@ Actions and facts never reached are exactly what the FDR writer leaves out.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
-from inchworm.compiler.variants import LiftedAction, Variant, angle_names
+from inchworm.compiler.variants import LiftedAction, Variant, angle_names, robot_rep
 from inchworm.model.geometry import Cell
 from inchworm.model.grounding import WorldMasks, fit_grid, ground_origins, window
 from inchworm.model.problem import Problem
@@ -127,9 +131,24 @@ class Reach:
     fixed: np.ndarray  # cells: rails and placed structure
     transit: np.ndarray  # cells that may hold a transit connector
     structure: np.ndarray  # cells an action may turn into structure
-    poses: np.ndarray  # poses an action may put a robot at
+    poses: np.ndarray  # poses an action may put a robot at, and the transit robots' poses
     layers: int
     complete: bool = True  # False when ``stop`` ended the exploration early: the facts are then a subset
+    start: np.ndarray | None = None  # cells the site's transit robots hold at the start (None: no site robots)
+    vacated: np.ndarray | None = None  # of those, the cells some action may leave
+    start_poses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # per transit robot: its pose
+
+    @cached_property
+    def held(self) -> np.ndarray:
+        """Cells that hold a connector in every reachable state: rails, placed structure, transit cells never left."""
+        if self.start is None:
+            return self.fixed
+        return self.fixed | (self.start & ~self.vacated)
+
+    @cached_property
+    def may_empty(self) -> np.ndarray:
+        """Cells that may be empty: all but rails, placed structure and transit cells never left."""
+        return ~self.held
 
     def count(self) -> int:
         return int(sum(len(o) for o in self.origins))
@@ -160,6 +179,17 @@ def _fixed(problem: Problem, space: Space) -> np.ndarray:
     return fixed
 
 
+def site_start(problem: Problem, space: Space, variant: Variant) -> tuple[np.ndarray, np.ndarray]:
+    """The transit robots' cells (padded flat, four per robot) and their at_robot facts (pose indices)."""
+    if not problem.transit:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    cells = space.flat(np.array([c for robot in problem.transit for c in robot.cells]))
+    angles = angle_names(variant)
+    reps = [robot_rep(robot.cells, variant) for robot in problem.transit]
+    poses = space.flat(np.array([cell for cell, _ in reps])) * space.angles + np.array([angles.index(a) for _, a in reps])
+    return cells, poses
+
+
 def layouts_of(actions: tuple[LiftedAction, ...], variant: Variant) -> tuple[Layout, ...]:
     angles = angle_names(variant)
     return tuple(layout for layout in (Layout.of(a, angles) for a in actions) if layout is not None)
@@ -181,6 +211,8 @@ class _Program:
     pose_needs: tuple[np.ndarray, ...]  # per angle: (layout * cells - cell delta) of the at_robot needed
     totals: np.ndarray  # preconditions per layout
     after: np.ndarray  # (layouts, 4) cell deltas of the mover's final cells
+    leave: np.ndarray  # (layouts, 4) cell deltas of the cells the mover leaves, padded where ``leave_used`` is False
+    leave_used: np.ndarray  # (layouts, 4) bool: which entries of ``leave`` are cells it leaves
     after_pose: np.ndarray  # (layouts, 2): cell delta and angle of its final at_robot
     structure: np.ndarray  # per layout: the mover becomes structure
 
@@ -189,7 +221,7 @@ class _Program:
         masks = WorldMasks.of(problem, space.pad)
         fits: dict[int, np.ndarray] = {}
         fit = np.zeros((len(layouts), space.cells), dtype=bool)
-        needs: dict[str, list[int]] = {"transit": [], "support": [], "connector": []}
+        needs: dict[str, list[int]] = {"transit": [], "support": [], "connector": [], "empty": []}
         pose_needs: list[list[int]] = [[] for _ in range(space.angles)]
         for i, layout in enumerate(layouts):
             key = id(layout.action.schema)
@@ -205,7 +237,7 @@ class _Program:
                 fit[i] = False
             base = i * space.cells
             for kind, cells in (("transit", layout.mover), ("support", layout.supported),
-                                ("connector", layout.occupied)):
+                                ("connector", layout.occupied), ("empty", layout.enter + layout.free)):
                 needs[kind].extend(base - space.delta(c) for c in cells)
             if layout.before is not None:
                 pose_needs[layout.before[1]].append(base - space.delta(layout.before[0]))
@@ -219,6 +251,9 @@ class _Program:
             pose_needs=tuple(array(v) for v in pose_needs),
             totals=totals,
             after=array([[space.delta(c) for c in lay.action.schema.after] for lay in layouts]).reshape(-1, 4),
+            leave=array([[space.delta(c) for c in lay.leave] + [0] * (4 - len(lay.leave)) for lay in layouts]
+                        ).reshape(-1, 4),
+            leave_used=np.array([[k < len(lay.leave) for k in range(4)] for lay in layouts], dtype=bool).reshape(-1, 4),
             after_pose=array([[space.delta(lay.after[0]), lay.after[1]] for lay in layouts]).reshape(-1, 2),
             structure=np.array([lay.structure for lay in layouts], dtype=bool),
         )
@@ -263,14 +298,23 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     program = _Program.of(problem, layouts, space, fixed)
     cells = space.cells
     missing = np.repeat(program.totals, cells)
-    transit = np.zeros(cells, dtype=bool)
+    start_cells, start_poses = site_start(problem, space, variant)
+    start = np.zeros(cells, dtype=bool)
+    start[start_cells] = True
+    site = len(start_cells) > 0
+    if site:  # entering or sweeping a transit robot's cell waits until an action leaves it
+        np.add.at(missing, (start_cells[:, None] + program.needs["empty"][None, :]).ravel(), 1)
+    vacated = np.zeros(cells, dtype=bool)
+    transit = start.copy()
     support = fixed.copy()
-    connector = fixed.copy()
+    connector = fixed | start
     poses = np.zeros(space.poses, dtype=bool)
+    poses[start_poses] = True
     scratch = np.zeros(max(len(missing), space.poses), dtype=np.int32)
-    start = np.flatnonzero(fixed)
-    newly = {"transit": np.zeros(0, np.int64), "support": start, "connector": start}
-    new_poses = np.zeros(0, np.int64)
+    begin = np.flatnonzero(fixed)
+    newly = {"transit": start_cells, "support": begin, "connector": np.concatenate([begin, start_cells]),
+             "empty": np.zeros(0, np.int64)}
+    new_poses = np.unique(start_poses)
     now = np.flatnonzero(program.fit & (missing == 0))
     fired = []
     layers = 0
@@ -288,11 +332,15 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
         becomes = program.structure[layout]
         new_t = _first(transit, final[~becomes].ravel(), scratch)
         new_s = _first(support, final[becomes].ravel(), scratch)
+        new_e = newly["empty"][:0]
+        if site:
+            left = (origin[:, None] + program.leave[layout])[program.leave_used[layout]]
+            new_e = _first(vacated, left[start[left]], scratch)
         newly = {"transit": new_t, "support": new_s,
-                 "connector": _first(connector, np.concatenate([new_t, new_s]), scratch)}
+                 "connector": _first(connector, np.concatenate([new_t, new_s]), scratch), "empty": new_e}
         pose = (origin + program.after_pose[layout, 0]) * space.angles + program.after_pose[layout, 1]
         new_poses = _first(poses, pose, scratch)
-        if not (len(new_t) or len(new_s) or len(new_poses)):
+        if not (len(new_t) or len(new_s) or len(new_poses) or len(new_e)):
             break
         if stop is not None and stop(transit, support, poses,
                                      np.concatenate([new_t, new_s, new_poses // space.angles])):
@@ -304,4 +352,5 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     layout, origin = np.divmod(reached, cells)
     bounds = np.searchsorted(layout, np.arange(len(layouts) + 1))
     origins = tuple(origin[bounds[i]:bounds[i + 1]] for i in range(len(layouts)))
-    return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete)
+    return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete,
+                 start if site else None, vacated if site else None, start_poses)

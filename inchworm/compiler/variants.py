@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from inchworm.dsl.spec import ActionSpec
 from inchworm.errors import InputError
-from inchworm.model.geometry import Cell, Direction, Pose, sub
+from inchworm.model.geometry import Cell, Direction, Pose, pose_of, sub
 from inchworm.model.grounding import Schema, build_schemas, canonical_schemas
 
 
@@ -45,6 +45,15 @@ def pose_reps(pose: Pose, variant: Variant) -> list[tuple[Cell, str]]:
         return [(pose.origin, CANONICAL_ANGLES[pose.axis])]
     cells = pose.cells()
     return [(cells[0], DIRECTED_ANGLES[Direction(pose.axis, 1)]), (cells[3], DIRECTED_ANGLES[Direction(pose.axis, -1)])]
+
+
+def robot_rep(cells: tuple[Cell, ...], variant: Variant) -> tuple[Cell, str]:
+    """How at_robot names a robot on these cells (connector 1 first): canonical origin and axis, or
+    connector 1 and the direction to connector 2."""
+    if variant.canonical:
+        pose = pose_of(cells)
+        return pose.origin, CANONICAL_ANGLES[pose.axis]
+    return cells[0], DIRECTED_ANGLES[direction_between(cells[0], cells[1])]
 
 
 def direction_between(a: Cell, b: Cell) -> Direction:
