@@ -6,6 +6,7 @@ import colorsys
 import io
 import json
 import random
+import re
 from pathlib import Path
 
 import numpy as np
@@ -13,11 +14,13 @@ import pytest
 from PIL import Image
 
 from conftest import EXAMPLES, run_cli
+from sites import random_sites
 import inchworm
-from inchworm.compiler.reach import boxed_reach, missing_parts, reach_map, unreachable_reason
+from inchworm.compiler.reach import boxed_reach, crop, missing_parts, reach_map, unreachable_reason
 from inchworm.compiler.reachability import relaxed_reach
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
-from inchworm.planner import PlanOptions
+from inchworm.model.geometry import Pose
+from inchworm.planner import PlanOptions, find_plan
 from inchworm.planner.fast_downward import plan_task
 from inchworm.viewer import palette
 from inchworm.viewer.browser import Browser
@@ -247,3 +250,100 @@ def test_the_authoring_table_is_what_reach_counts():
         assert counts == [base.count, more.count, int((more.points & ~base.points).sum())], row
         verdicts = ["no" if missing_parts(t.problem, m) else "yes" for t, m in ((paper, base), (both, more))]
         assert cells[5:7] == verdicts, row
+
+
+# --- sites: transit robots start reached, closed apertures insert nothing, failed robots block -----
+
+CLOSED_ON_SITE = """
+grid: [9, 1, 3]
+robots: 2
+apertures:
+  - {at: [0, 0, 1], axis: x, closed: true}
+structure:
+  - {at: [4, 0, 0], axis: x}
+transit:
+  - {name: t1, at: [0, 0, 1], axis: x}
+"""
+WALK = [f"(traverse_px x{i} x{i + 1} x{i + 2} x{i + 3} x{i + 4} y0 z0 z1)" for i in range(4)]
+
+
+def _site(tmp_path: Path, text: str, name: str = "site.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return inchworm.load(path, ["paper"])
+
+
+def test_all_apertures_closed_but_a_transit_robot_can_still_reach_the_goal(tmp_path):
+    task = _site(tmp_path, CLOSED_ON_SITE + "goal:\n  reach: [8, 0, 1]\n")
+    assert unreachable_reason(task.problem, task.specs) is None
+    assert task.validate(WALK).ok
+    found = task.reach_map()
+    assert found.holds((7, 0, 1)) and not found.holds((8, 0, 2)) and found.has_pose(Pose((4, 0, 1), 0))
+
+
+def test_all_apertures_closed_and_nothing_on_site_can_reach_the_goal(tmp_path):
+    blocked = CLOSED_ON_SITE + "failed:\n  - {name: f1, at: [4, 0, 1], axis: x}\n"
+    task = _site(tmp_path, blocked + "goal:\n  reach: [8, 0, 2]\n")
+    assert unreachable_reason(task.problem, task.specs) == (
+        "no plan: no connector can reach any point next to (8, 0, 2) with paper from the aperture at (0, 0, 1) "
+        "(closed) and transit robot t1; nearest reachable: (7, 0, 0) (3 steps away)")
+    assert not task.validate(WALK[:1]).ok
+    open_ = _site(tmp_path, blocked.replace(", closed: true", "") + "goal:\n  reach: [8, 0, 2]\n", "open.yaml")
+    assert unreachable_reason(open_.problem, open_.specs) is not None  # robots entering would be stuck behind it too
+
+
+def test_a_goal_held_by_a_failed_robot_is_the_reason_before_the_relaxation(tmp_path):
+    task = _site(tmp_path, CLOSED_ON_SITE + "failed:\n  - {name: f1, at: [4, 0, 1], axis: x}\n"
+                 "goal:\n  occupied: [[5, 0, 1]]\n")
+    line = "no plan: goal cell [5, 0, 1] is held by failed robot f1"
+    assert unreachable_reason(task.problem, task.specs) == line
+    with pytest.raises(NoPlanError, match=re.escape(line)):
+        find_plan(task, PlanOptions(planner="fd", time_limit=60))
+
+
+@pytest.mark.fd
+@pytest.mark.slow
+def test_every_site_goal_called_unreachable_has_no_plan_by_exhaustive_search(tmp_path):
+    """Random sites (transit robots, failed robots, closed apertures): no task the relaxation calls unreachable
+    has a plan (blind A* through the translator must exhaust it), and some it calls reachable do."""
+    confirmed, planned, failed, closed = 0, 0, 0, 0
+    specs = inchworm.load(EXAMPLES / "reach8.yaml", ["paper"]).specs
+    for problem in random_sites(24, 11, specs, tmp_path):
+        failed += bool(problem.failed)
+        closed += any(a.closed for a in problem.apertures)
+        task = inchworm.load(problem.path, ["paper"])
+        line = unreachable_reason(task.problem, task.specs, seconds=None)
+        options = PlanOptions(planner="fd", search="astar-blind", via="pddl", time_limit=30)
+        try:
+            found = plan_task(task, options)
+        except NoPlanError:
+            assert line is None or (line.startswith("no plan: ") and "\n" not in line)
+            confirmed += line is not None
+            continue
+        except LimitError:
+            continue
+        if line is not None:
+            raise AssertionError(f"{task.problem.path}: called unreachable ({line}), but Fast Downward found "
+                                 f"{len(found.steps)} steps:\n" + Path(task.problem.path).read_text())
+        planned += 1
+    assert confirmed >= 8 and planned >= 8 and failed >= 3 and closed >= 6, (confirmed, planned, failed, closed)
+
+
+def test_the_box_gives_the_whole_grids_fixpoint_on_a_site(tmp_path):
+    """The box spans the transit robots and keeps closed apertures closed and failed robots in place (paper's
+    box leaves out the room's upper part)."""
+    line = "".join(f"  - {{at: [{x}, 6, 0], axis: x}}\n" for x in range(4, 29, 4))
+    text = ("grid: [36, 12, 24]\nrobots: 2\napertures:\n  - {at: [0, 6, 1], axis: x, closed: true}\n"
+            f"structure:\n{line}transit:\n  - {{name: t1, at: [28, 6, 1], axis: x}}\n"
+            "failed:\n  - {name: f1, at: [20, 6, 1], axis: x}\ngoal:\n  reach: [35, 6, 1]\n")
+    task = _site(tmp_path, text)
+    boxed, _ = boxed_reach(task.problem, task.actions, task.variant)
+    assert boxed.space.size[2] < task.problem.size[2]
+    whole = relaxed_reach(task.problem, task.actions, task.variant)
+    found = reach_map(task.problem, task.actions, task.variant)
+    assert np.array_equal(found.transit, _grid(whole, whole.transit))
+    assert np.array_equal(found.structure & ~_grid(whole, whole.fixed), _grid(whole, whole.structure))
+    assert found.holds((31, 6, 1)) and not found.holds((20, 6, 1))
+    cropped = crop(task.problem, np.array([0, 2, 0]), np.array([35, 10, 10]))
+    assert [a.closed for a in cropped.apertures] == [True] and cropped.apertures[0].pose.origin == (0, 4, 1)
+    assert cropped.transit[0].cells[0] == (28, 4, 1) and cropped.failed[0].cells[0] == (20, 4, 1)

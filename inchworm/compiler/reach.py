@@ -2,7 +2,9 @@
 
 One module behind ``plan``'s "no plan" reasons, ``inchworm reach``, ``stats`` and the API's
 ``Task.reach_map()``. It reads the delete-free fixpoint of ``compiler/reachability.py`` (unlimited
-robots, free-cell preconditions dropped except for cells never freed) and adds two things:
+robots, free-cell preconditions dropped except for cells never freed and the site's transit robots'
+cells until an action leaves them; the transit robots' cells and poses are reached from the start,
+closed apertures insert nothing, failed robots are obstacles) and adds two things:
 
 - the fixpoint is computed in a box around the apertures that grows until no reached fact lies
   within two action reaches of a side of the box inside the grid: the same fixpoint as on the
@@ -27,7 +29,7 @@ from inchworm.compiler.variants import (
 )
 from inchworm.dsl.spec import ActionSpec
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
-from inchworm.model.problem import Aperture, Goal, Problem
+from inchworm.model.problem import Aperture, Goal, Problem, SiteRobot
 
 PRECHECK = VARIANTS["caco"]  # every variant reaches the same configurations; caco has the fewest actions
 NEAREST_SHOWN = 3
@@ -70,18 +72,27 @@ def _shifted(cells, low: np.ndarray) -> list[Cell]:
 
 
 def crop(problem: Problem, low: np.ndarray, high: np.ndarray) -> Problem:
-    """The problem inside the box ``low..high`` (inclusive), moved to the origin; no goal."""
+    """The problem inside the box ``low..high`` (inclusive), moved to the origin; no goal.
+
+    The box holds every aperture, rail, structure and transit robot (``_seed_cells``); of a failed
+    robot only the cells inside remain, as obstacles."""
     inside = lambda c: all(low[i] <= c[i] <= high[i] for i in range(3))  # noqa: E731
-    apertures = tuple(Aperture(Pose(_shifted([a.pose.origin], low)[0], a.pose.axis)) for a in problem.apertures)
+    apertures = tuple(Aperture(Pose(_shifted([a.pose.origin], low)[0], a.pose.axis), a.closed)
+                      for a in problem.apertures)
     structure = tuple(Pose(_shifted([p.origin], low)[0], p.axis) for p in problem.structure)
+    transit = tuple(SiteRobot(r.name, tuple(_shifted(r.cells, low))) for r in problem.transit)
+    failed = tuple(SiteRobot(r.name, tuple(_shifted(r.cells, low))) for r in problem.failed
+                   if all(inside(c) for c in r.cells))
     obstacles = frozenset(_shifted([c for c in problem.obstacles if inside(c)], low))
     size = tuple(int(h - lo + 1) for lo, h in zip(low, high))
-    return replace(problem, size=size, apertures=apertures, obstacles=obstacles, structure=structure, goal=Goal())
+    return replace(problem, size=size, apertures=apertures, obstacles=obstacles, structure=structure, goal=Goal(),
+                   transit=transit, failed=failed)
 
 
 def _seed_cells(problem: Problem) -> np.ndarray:
     cells = [c for a in problem.apertures for c in a.pose.cells() + a.rail()]
     cells += [c for p in problem.structure for c in p.cells()]
+    cells += [c for r in problem.transit for c in r.cells]
     return np.array(cells, dtype=np.int64).reshape(-1, 3)
 
 
@@ -294,10 +305,17 @@ def pack_label(specs: tuple[ActionSpec, ...]) -> str:
 
 
 def _apertures(problem: Problem) -> str:
-    where = [point(a.pose.origin) for a in problem.apertures]
+    """Where the robots start: the apertures (closed ones said so) and the transit robots on site."""
+    where = [point(a.pose.origin) + (" (closed)" if a.closed else "") for a in problem.apertures]
     text = "the aperture at " + where[0] if len(where) == 1 else \
         "the apertures at " + ", ".join(where[:-1]) + " and " + where[-1]
-    return text + (" (no robot is outside to enter)" if problem.robots == 0 else "")
+    text += " (no robot is outside to enter)" if problem.robots == 0 and problem.open_apertures else ""
+    names = [r.name for r in problem.transit]
+    if names:
+        shown = ", ".join(names[:NEAREST_SHOWN]) + (f" and {len(names) - NEAREST_SHOWN} more"
+                                                    if len(names) > NEAREST_SHOWN else "")
+        text += f" and transit robot{'s' * (len(names) > 1)} {shown}"
+    return text
 
 
 def reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str) -> str:
@@ -327,13 +345,17 @@ PRECHECK_ACTIONS = 60_000_000  # candidate ground actions in a box at most: abou
 
 def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_left: float | None = None,
                        seconds: float | None = PRECHECK_SECONDS) -> str | None:
-    """``no plan: ...`` when the relaxation proves some goal part never holds; None when it may hold.
+    """``no plan: ...`` when failed robots block the goal (``Problem.failed_goal``), or when the relaxation proves
+    some goal part never holds; None when it may hold.
 
     The exploration stops as soon as every goal part holds, after ``seconds`` of CPU time
     (``None``: no limit), after a tenth of the wall-clock ``time_left``, and before a box of
     more than PRECHECK_ACTIONS candidate actions (with ``seconds``); then it returns None:
     nothing proven. Sound: docs/assembly.md, "Why an unreachable goal has no plan".
     """
+    failed = problem.failed_goal()
+    if failed is not None:
+        return f"no plan: {failed}"
     parts = goal_parts(problem)
     if not parts:
         return None
