@@ -140,3 +140,22 @@ def test_stats_json_reports_both_groundings(cli):
     # after pruning, our direct FDR and the translator keep the same operators on this task
     assert stats["fdr_operators"] == stats["translator_operators"] <= stats["grounded_operators"]
     assert stats["state_bits"] <= stats["translator_state_bits"]
+
+
+def test_stats_count_the_site(tmp_path, capsys):
+    """Transit and failed robots and closed apertures, in --json and in the text form."""
+    import json
+
+    from inchworm.cli.main import main
+
+    site = tmp_path / "site.yaml"
+    site.write_text("grid: [9, 3, 3]\nrobots: 2\napertures:\n  - {at: [0, 0, 1], axis: x, closed: true}\n"
+                    "  - {at: [0, 2, 1], axis: x}\nstructure:\n  - {at: [4, 0, 0], axis: x}\n"
+                    "transit:\n  - {name: t1, at: [0, 0, 1], axis: x}\n  - {at: [4, 0, 1], axis: x}\n"
+                    "failed:\n  - {at: [5, 2, 0], axis: x}\ngoal:\n  reach: [8, 0, 1]\n")
+    assert main(["stats", str(site), "--json"]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert (stats["robots"], stats["transit_robots"], stats["failed_robots"], stats["closed_apertures"]) == (2, 2, 1, 1)
+    assert main(["stats", str(site), "--variant", "canco"]) == 0
+    lines = {line.split()[0]: line.split()[1] for line in capsys.readouterr().out.splitlines()}
+    assert (lines["transit_robots"], lines["failed_robots"], lines["closed_apertures"]) == ("2", "1", "1")

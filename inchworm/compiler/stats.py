@@ -34,24 +34,30 @@ def pose_count(size: tuple[int, int, int]) -> int:
 
 def fact_bits(problem: Problem, variant: Variant) -> int:
     """One bit per fluent ground fact, the paper's accounting: dyn_at and supported per point,
-    at_robot per pose (per robot, for agents), the robot counter, and the goal axiom."""
+    at_robot per pose (per robot that may move, for agents: outside or in transit), the robot counter,
+    and the goal axiom."""
     X, Y, Z = problem.size
     poses = pose_count(problem.size) * (1 if variant.canonical else 2)
-    robots = problem.robots
+    robots = problem.robots + len(problem.transit)
     at_robot = poses if variant.countable else poses * robots
-    outside = robots + 1 if variant.countable else robots
+    outside = problem.robots + 1 if variant.countable else robots
     axiom = 1 if problem.goal.reach is not None else 0
     return 2 * X * Y * Z + at_robot + outside + axiom
 
 
 def grounded_operators(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> int:
-    """Ground operators from inchworm's grounding: every geometric fit, before reachability pruning."""
+    """Ground operators from inchworm's grounding: every geometric fit, before reachability pruning
+    (insertions once per robot outside; agents' moves once per robot outside or in transit)."""
     grounding = ground(problem, tuple(dict.fromkeys(a.schema for a in actions)))
     fits = dict(zip(grounding.schemas, (len(o) for o in grounding.origins)))
+    movers = problem.robots + len(problem.transit)
     total = 0
     for action in actions:
         count = fits[action.schema]
-        total += count * problem.robots if (action.schema.draws_robot or not variant.countable) else count
+        if action.schema.draws_robot:
+            total += count * problem.robots
+        else:
+            total += count if variant.countable else count * movers
     return total
 
 
@@ -71,6 +77,9 @@ def task_stats(problem: Problem, actions: tuple[LiftedAction, ...], variant: Var
         "variant": variant.name,
         "grid": [X, Y, Z],
         "robots": problem.robots,
+        "transit_robots": len(problem.transit),
+        "failed_robots": len(problem.failed),
+        "closed_apertures": sum(a.closed for a in problem.apertures),
         "lifted_operators": len(actions),
         "grounded_operators": grounded_operators(problem, actions, variant),
         "grounded_operators_source": "inchworm grounding: every geometric fit, before reachability pruning",
