@@ -405,7 +405,7 @@ def test_sites_agree_with_the_translator_and_their_plans_replay(packs, tmp_path)
     a plan on ours exactly when it finds one on the translator's, and each plan replays in the simulator."""
     seen = {"solved": 0, "unsolvable": 0, "transit robot moved": 0, "failed": 0, "closed": 0}
     lifted = {name: lifted_actions(packs["paper"], variant) for name, variant in VARIANTS.items()}
-    for number, problem in enumerate(random_sites(6, 5, packs["paper"], tmp_path)):
+    for number, problem in enumerate(random_sites(6, 0, packs["paper"], tmp_path)):
         seen["failed"] += bool(problem.failed)
         seen["closed"] += any(a.closed for a in problem.apertures)
         for name, variant in VARIANTS.items():

@@ -196,8 +196,33 @@ def explore(sas: Sas, keep: set[str], limit: int = 200_000):
     return edges, goals, len(seen)
 
 
-def named_atoms(sas: Sas) -> set[str]:
-    return {a for row in sas.atoms() for atoms in row for a in atoms}
+def named_atoms(sas: Sas, variables: set[int] | None = None) -> set[str]:
+    """The atoms the task's variables (or only ``variables``) name."""
+    return {a for var, row in enumerate(sas.atoms()) if variables is None or var in variables for atoms in row
+            for a in atoms}
+
+
+def goal_relevant(sas: Sas) -> tuple[Sas, set[int]]:
+    """The task as Fast Downward's translator filters it: the variables the goal depends on in the causal graph
+    (a condition of an operator or axiom on one variable, an effect on another), and the operators that change
+    one of them, with their effects on the others left out; and those variables."""
+    before: dict[int, set[int]] = {}
+    for op in sas.operators:
+        sources = {v for v, _ in op.conditions} | {v for cond, _, _ in op.effects for v, _ in cond}
+        for _, target, _ in op.effects:
+            before.setdefault(target, set()).update(sources - {target})
+    for cond, target, _ in sas.axioms:
+        before.setdefault(target, set()).update(v for v, _ in cond if v != target)
+    needed = {v for v, _ in sas.goal}
+    stack = list(needed)
+    while stack:
+        for source in before.get(stack.pop(), ()):
+            if source not in needed:
+                needed.add(source)
+                stack.append(source)
+    operators = tuple(Operator(op.name, op.conditions, tuple(e for e in op.effects if e[1] in needed))
+                      for op in sas.operators if any(e[1] in needed for e in op.effects))
+    return Sas(sas.values, sas.layers, sas.init, sas.goal, operators, sas.axioms), needed
 
 
 def translate(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant, workdir: Path) -> str:
@@ -219,6 +244,7 @@ class FdrComparison:
     goals: int  # projected goal states
     difference: str | None
     dropped: tuple[str, ...] = ()  # atoms only the direct FDR names: the translator drops variables nothing reads
+    irrelevant: int = 0  # our operators that change nothing the goal depends on, which the translator leaves out
 
 
 def _first_difference(ours: dict, theirs: dict) -> str:
@@ -240,6 +266,9 @@ def compare_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
 
     States are compared on the atoms both files name: the translator leaves out variables
     that no precondition or goal reads (``dropped``), which cannot change any transition.
+    It also leaves out what the goal does not depend on (a robot on site whose moves can
+    never bear on the goal): ours is compared as the translator would filter it
+    (``goal_relevant``), and ``irrelevant`` counts the operators that takes out.
     """
     ours = Sas.parse(fdr_text(problem, actions, variant))
     with tempfile.TemporaryDirectory(prefix="inchworm-fdr-") as scratch:
@@ -251,11 +280,13 @@ def compare_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
                              f"the direct FDR's trivial task is {'' if solvable else 'un'}solvable, "
                              "the translator's is not")
     count = len(ours.operators)
+    ours, needed = goal_relevant(ours)
+    irrelevant = count - len(ours.operators)
     only_ours = sorted({op.name for op in ours.operators} - {op.name for op in theirs.operators})
     if only_ours:
-        return FdrComparison(0, count, 0, f"operators only in the direct FDR: {only_ours[:3]}")
-    keep = named_atoms(ours) & named_atoms(theirs)
-    dropped = tuple(sorted(named_atoms(ours) - keep))
+        return FdrComparison(0, count, 0, f"operators only in the direct FDR: {only_ours[:3]}", (), irrelevant)
+    keep = named_atoms(ours, needed) & named_atoms(theirs)
+    dropped = tuple(sorted(named_atoms(ours, needed) - keep))
     our_edges, our_goals, states = explore(ours, keep, limit)
     their_edges, their_goals, _ = explore(theirs, keep, limit)
     difference = None
@@ -263,4 +294,4 @@ def compare_fdr(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
         difference = _first_difference(our_edges, their_edges)
     elif our_goals != their_goals:
         difference = "the goal states differ"
-    return FdrComparison(states, count, len(our_goals), difference, dropped)
+    return FdrComparison(states, count, len(our_goals), difference, dropped, irrelevant)
