@@ -3,8 +3,9 @@
 The encoding (docs/fdr.md): one variable per cell that may change, with the values it may
 take of empty / transit connector / structure connector; one binary ``at_robot`` variable
 per pose that some move starts from or a goal names (countable variants) or one variable
-per robot whose values are ``outside`` and the poses it may take (agent variants); the
-robot counter as one variable with N+1 values. Derived variables stand for disjunctions (a
+per robot that may move, whose values are the poses it may take and, for a robot outside,
+``outside`` (agent variants); the robot counter as one variable with N+1 values. The initial
+state is the site's: transit robots on their cells and poses. Derived variables stand for disjunctions (a
 connector of either kind, the reach goal, a goal pose held from either end or by any robot).
 Only what relaxed reachability reaches is written. Operators are formatted per lifted
 action: every line of a block is looked up in a table of strings indexed by cell or pose,
