@@ -25,7 +25,7 @@ from inchworm.model.site import site_after
 from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state, successor
 from inchworm.planner import find_plan, refuse_unreachable
 from inchworm.planner.base import PlanOptions
-from inchworm.simulator.lattice import apply, replay
+from inchworm.simulator.lattice import replay
 
 
 @dataclass(frozen=True)
@@ -160,26 +160,44 @@ class Kept:
     places: tuple[tuple[tuple[Cell, ...], bool], ...]  # each dropped robot's final cells and whether structure
 
 
-def keep_steps(task: CompiledTask, steps: Sequence[Step], at: int, site: Problem) -> Kept:
-    """The plan's steps after ``at`` that still apply on the site, in order; a robot's steps stop at its first refusal."""
-    original = replay(task.problem, list(steps), require_goal=False).states
-    dropped = {r.name for r in site.failed}
-    state = initial_state(site)
-    kept: list[Step] = []
+def _trajectory(problem: Problem, steps: Sequence[Step]) -> list[State]:
+    """The plan's states by the steps' local effects, up to its first step that does not apply."""
+    state = initial_state(problem)
     states = [state]
-    for number in range(at, len(steps)):
-        step = steps[number]
-        robot = _robot_of(original[number], step) if number < len(original) else ""
-        if not robot or robot in dropped:
-            continue
+    for step in steps:
         try:
-            state = apply(site, state, step)
+            state = successor(problem, state, step)
         except StepError:
-            dropped.add(robot)
-            continue
-        kept.append(step)
+            break
         states.append(state)
-    return Kept(tuple(kept), tuple(states), _places(original, dropped))
+    return states
+
+
+def keep_steps(task: CompiledTask, steps: Sequence[Step], at: int, site: Problem) -> Kept:
+    """The plan's steps after ``at`` that still apply on the site, in order, robot by robot: a robot one of
+    whose steps is refused keeps none of them (half a delivery would leave it in the others' way)."""
+    original = _trajectory(task.problem, steps)
+    owner = [_robot_of(original[n], steps[n]) if n + 1 < len(original) else "" for n in range(len(steps))]
+    dropped = {r.name for r in site.failed}
+    while True:
+        state = initial_state(site)
+        kept: list[Step] = []
+        states = [state]
+        refused = ""
+        for number in range(at, len(steps)):
+            robot = owner[number]
+            if not robot or robot in dropped:
+                continue
+            try:
+                state = successor(site, state, steps[number])
+            except StepError:
+                refused = robot
+                break
+            kept.append(steps[number])
+            states.append(state)
+        if not refused:
+            return Kept(tuple(kept), tuple(states), _places(original, dropped))
+        dropped.add(refused)
 
 
 def _places(original: Sequence[State], dropped: set[str]) -> tuple[tuple[tuple[Cell, ...], bool], ...]:
