@@ -13,7 +13,7 @@ from inchworm.model.geometry import parse_cell
 from inchworm.model.site import site_text
 from inchworm.task import Task, load
 
-REPAIR_FILES = ("site.yaml", "domain.pddl", "problem.pddl", "plan.txt", "repair.json", "schedule.json")
+REPAIR_FILES = ("site.yaml", "domain.pddl", "problem.pddl", "output.sas", "plan.txt", "repair.json", "schedule.json")
 
 
 def _task(args: argparse.Namespace) -> Task:
@@ -51,8 +51,9 @@ def cmd_repair(args: argparse.Namespace) -> int:
     outdir = Path(args.output)
     for stale in REPAIR_FILES:  # never leave an old repair looking like this one
         (outdir / stale).unlink(missing_ok=True)
+    # Fast Downward's input stays in a temporary directory: it may be of the state after the kept steps, not the site
     options = PlanOptions(planner=args.planner, time_limit=args.time_limit, memory_limit=args.memory_limit,
-                          workdir=outdir, progress=sys.stderr.isatty() and not args.quiet)
+                          progress=sys.stderr.isatty() and not args.quiet)
     fixed = task.repair(Path(args.plan), args.at, fail=args.fail, fail_at=args.fail_at, jam=args.jam,
                         options=options)
     site = task.at_site(fixed.site)
