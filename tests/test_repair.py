@@ -136,3 +136,24 @@ def test_a_failed_robot_in_the_only_gap_is_a_reasoned_no_plan(tmp_path, cli):
     run = cli("repair", problem, tmp_path / "plan.txt", "--at", str(gap), "--fail", robot, "-o", tmp_path / "out")
     assert run.returncode == ExitCode.NO_PLAN, run.stderr
     assert len(run.stderr.strip().splitlines()) == 1 and "no repair after step" in run.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.fd
+def test_the_readme_commands_state_repair_and_view(cli, tmp_path):
+    """README's "On site" commands, as a user types them."""
+    from conftest import EXAMPLES
+
+    example = EXAMPLES / "reach10.yaml"
+    assert cli("plan", example, "-o", "out", cwd=tmp_path).returncode == ExitCode.OK
+    state = cli("state", example, "out/plan.txt", "--at", "8", "-o", "site.yaml", cwd=tmp_path)
+    assert state.returncode == ExitCode.OK, state.stderr
+    assert "name: r3" in (tmp_path / "site.yaml").read_text().split("transit:")[1]
+    fixed = cli("repair", example, "out/plan.txt", "--at", "8", "--fail", "r3", "-o", "fixed", cwd=tmp_path)
+    assert fixed.returncode == ExitCode.OK, fixed.stderr
+    assert fixed.stdout.startswith("repair after step 8: ") and "robots lost: r3" in fixed.stdout
+    assert sorted(p.name for p in (tmp_path / "fixed").iterdir()) == \
+        ["domain.pddl", "plan.txt", "problem.pddl", "repair.json", "site.yaml"]
+    page = cli("view", "fixed", "--html", "repair.html", "--no-serve", cwd=tmp_path)
+    assert page.returncode == ExitCode.OK, page.stderr
+    assert (tmp_path / "repair.html").stat().st_size > 100_000
