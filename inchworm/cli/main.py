@@ -46,11 +46,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     written += [outdir / "output.sas"] if (outdir / "output.sas").exists() else []  # Fast Downward read our FDR
     written += [plan_file]
     if args.schedule:
-        from inchworm.cli.schedule import summary_line, write_schedule
+        from inchworm.cli.schedule import write_plan_schedule
 
-        schedule = task.schedule(result.steps)
-        written.append(write_schedule(schedule, outdir / "schedule.json"))
-        print(summary_line(schedule))
+        written.append(write_plan_schedule(task, result.steps, outdir))
     print("wrote " + ", ".join(map(str, written)))
     return ExitCode.OK
 

@@ -23,6 +23,14 @@ def write_schedule(schedule: Schedule, path: Path, as_csv: bool = False) -> Path
     return write_atomic(path, to_csv(schedule) if as_csv else dumps(schedule))
 
 
+def write_plan_schedule(task: Task, steps, outdir: Path) -> Path:
+    """``--schedule``: the plan's schedule in OUTDIR/schedule.json, its summary printed."""
+    schedule = task.schedule(steps)
+    path = write_schedule(schedule, outdir / "schedule.json")
+    print(summary_line(schedule))
+    return path
+
+
 def summary_line(schedule: Schedule) -> str:
     figures = schedule.summary()
     return (f"schedule: makespan {figures['makespan']} for {figures['plan_length']} steps "

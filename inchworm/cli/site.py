@@ -75,11 +75,9 @@ def cmd_repair(args: argparse.Namespace) -> int:
     written.append(write_atomic(outdir / "repair.json", json.dumps(record, indent=2) + "\n"))
     print(fixed.summary() + ", accepted by the simulator")
     if args.schedule:
-        from inchworm.cli.schedule import summary_line, write_schedule
+        from inchworm.cli.schedule import write_plan_schedule
 
-        schedule = site.schedule(fixed.steps)
-        written.append(write_schedule(schedule, outdir / "schedule.json"))
-        print(summary_line(schedule))
+        written.append(write_plan_schedule(site, fixed.steps, outdir))
     print("wrote " + ", ".join(map(str, written)))
     return ExitCode.OK
 
