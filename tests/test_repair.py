@@ -97,6 +97,7 @@ def test_a_fault_at_every_step_gives_a_valid_repair_or_a_reason_that_holds(two_d
     assert repaired >= result.length // 2
 
 
+@pytest.mark.slow
 def test_kept_steps_come_from_the_plan_and_the_site_keeps_what_stands(two_doors):
     problem, plan, task, result = two_doors
     k = next(k for k in range(1, result.length) if transit_robot(result, k)

@@ -101,6 +101,7 @@ def bridge_plan():
     return task, task.plan(planner="assembly", time_limit=120)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["caco", "ncanco"])
 def test_the_site_after_every_step_round_trips_and_the_rest_of_the_plan_runs_from_it(bridge_plan, tmp_path, variant):
     """The written site loads back equal, and the plan's remaining steps reach the goal from it, named alike."""
@@ -121,6 +122,7 @@ def test_the_site_after_every_step_round_trips_and_the_rest_of_the_plan_runs_fro
         assert {r.name for r in checked.states[0].robots} == {r.name for r in result.states[k].robots}
 
 
+@pytest.mark.slow
 def test_state_command_writes_a_site_plan_reads_and_counts_time_steps_of_a_schedule(cli, tmp_path):
     out = tmp_path / "out"
     planned = cli("plan", EXAMPLES / "bridge.yaml", "--actions", *PACKS, "--planner", "assembly", "--schedule",
@@ -147,6 +149,7 @@ def test_state_command_writes_a_site_plan_reads_and_counts_time_steps_of_a_sched
     assert_refused(past, "<--at>:1:1", "past the schedule")
 
 
+@pytest.mark.slow
 def test_site_after_names_failed_robots_and_closes_apertures(bridge_plan):
     task, result = bridge_plan
     state = result.states[10]
