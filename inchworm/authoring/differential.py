@@ -18,7 +18,7 @@ from inchworm.compiler.naming import Signature, namings, variant_steps
 from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
 from inchworm.model.grounding import Grounding, ground
 from inchworm.model.problem import Problem
-from inchworm.model.state import State, Step, local_failure, robot_names
+from inchworm.model.state import State, Step, initial_state, local_failure
 from inchworm.simulator import apply
 
 
@@ -136,5 +136,5 @@ def any_ground_label(actions, variant: Variant, grounding: Grounding, problem: P
         return None
     origin = tuple(int(c) for c in origins[rng.randrange(len(origins))])
     signature = Signature(rng.choice(lifted), not variant.countable)
-    robot = rng.choice(robot_names(problem.robots)) if signature.agent else None
+    robot = rng.choice(pddl.robot_names(initial_state(problem))) if signature.agent else None
     return signature.ground_name(origin, robot, rng.randint(1, problem.robots) if signature.counted else None)

@@ -57,11 +57,6 @@ class StepError(Exception):
     """A step that cannot be taken; the message says why."""
 
 
-def robot_names(count: int) -> tuple[str, ...]:
-    """The names of the robots waiting outside a site with no named robots: r1, r2, ..."""
-    return tuple(f"r{i}" for i in range(1, count + 1))
-
-
 def outside_names(count: int, taken: set[str] | frozenset[str]) -> tuple[str, ...]:
     """The names of the robots waiting outside: r1, r2, ..., skipping names the site's robots hold."""
     names: list[str] = []

@@ -17,15 +17,18 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from inchworm.compiler.naming import name_steps
 from inchworm.compiler.task import CompiledTask
 from inchworm.errors import InputError, LimitError, NoPlanError, PlanRejected, Position
 from inchworm.model.geometry import Cell, Pose, parse_cell, pose_of
+from inchworm.model.grounding import GroundAction, build_schemas, canonical_schemas
 from inchworm.model.problem import Problem, site_conflict
 from inchworm.model.site import site_after
 from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state, successor
 from inchworm.planner import find_plan, refuse_unreachable
+from inchworm.planner.assembly.transit import Moves, applies, carrying, lifted, paths_from, shortest_paths
 from inchworm.planner.base import PlanOptions
-from inchworm.simulator.lattice import replay
+from inchworm.simulator.lattice import Replay, replay
 
 
 @dataclass(frozen=True)
@@ -217,13 +220,9 @@ def redeliver(task: CompiledTask, site: Problem, state: State, places: Sequence[
               ) -> list[Step] | None:
     """A robot for each place in turn, along a shortest transit path: one waiting in transit on the site (not on
     a goal pose) when one reaches the place, else one from outside. None when some place cannot be reached."""
-    from inchworm.compiler.naming import name_steps
-    from inchworm.model.grounding import build_schemas, canonical_schemas
-    from inchworm.planner.assembly.transit import Moves
-
     moves = Moves.of(site, canonical_schemas(build_schemas(task.specs)))
     goal_poses = set(site.goal.poses)
-    actions: list = []
+    actions: list[GroundAction] = []
     current = state
     for cells, structure in places:
         delivery = _delivery(site, moves, current, cells, structure, goal_poses)
@@ -235,18 +234,16 @@ def redeliver(task: CompiledTask, site: Problem, state: State, places: Sequence[
     return name_steps(task.actions, task.variant, site_after(site, state, path=site.path), actions)
 
 
-def _delivery(site: Problem, moves, state: State, cells: tuple[Cell, ...], structure: bool, goal_poses: set[Pose]
-              ) -> list | None:
+def _delivery(site: Problem, moves: Moves, state: State, cells: tuple[Cell, ...], structure: bool, goal_poses: set[Pose]
+              ) -> list[GroundAction] | None:
     """The shortest trip that puts a robot on ``cells`` (as structure, or parked there), or None."""
-    from inchworm.planner.assembly.transit import applies, carrying, lifted, paths_from, shortest_paths
-
     occupancy = state.occupancy()
     if any(c in occupancy or site.forbidden(c) for c in cells):
         return None
     target = pose_of(cells)
     finals = _placing(moves, cells) if structure else []
     sources = [r for r in state.robots if not r.structure and r.pose not in goal_poses] + [None]
-    best: list | None = None
+    best: list[GroundAction] | None = None
     for robot in sources:
         if robot is None and not state.outside:
             continue
@@ -273,10 +270,8 @@ def _delivery(site: Problem, moves, state: State, cells: tuple[Cell, ...], struc
     return best
 
 
-def _placing(moves, cells: tuple[Cell, ...]) -> list:
+def _placing(moves: Moves, cells: tuple[Cell, ...]) -> list[GroundAction]:
     """Every ground placement (an insertion that places, or a move that places) whose mover ends on ``cells``."""
-    from inchworm.model.grounding import GroundAction
-
     wanted = sorted(cells)
     found = [a for a in moves.insertions if a.schema.becomes_structure and sorted(a.after) == wanted]
     for schemas in moves.placements:
@@ -303,9 +298,10 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
         raise NoPlanError(f"no repair after step {at}: {error}") from None
     kept = keep_steps(task, steps, at, site)
 
-    def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "") -> Repair:
+    def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "",
+             checked: Replay | None = None) -> Repair:
         plan = tuple(prefix) + tuple(more)
-        checked = replay(site, list(plan))
+        checked = checked or replay(site, list(plan))
         if not checked.ok:
             raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({planner or 'kept steps'})")
         return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(more),
@@ -315,9 +311,10 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
         return done(kept.steps, (), "")
     if kept.places:
         more = redeliver(task, site, kept.states[-1], kept.places)
-        if more is not None and goal_reached(site, replay(site, list(kept.steps) + more, require_goal=False).states[-1]):
+        checked = None if more is None else replay(site, list(kept.steps) + more)
+        if checked is not None and checked.ok:  # else a place was filled but the goal still wants more
             return done(kept.steps, more, "redelivery",
-                        f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s")
+                        f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s", checked)
     if kept.steps:  # the rest from where the kept steps leave the site, in at most a share of the time
         left = options.remaining()
         share = KEPT_SHARE * left if left is not None else KEPT_SECONDS

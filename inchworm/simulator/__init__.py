@@ -5,9 +5,9 @@ re-exported here for the API.
 """
 
 from inchworm.model.state import (
-    Robot, State, Step, StepError, goal_reached, initial_state, physical_key, robot_names,
+    Robot, State, Step, StepError, goal_reached, initial_state, physical_key,
 )
 from inchworm.simulator.lattice import Replay, apply, check_global, replay
 
 __all__ = ["Replay", "Robot", "State", "Step", "StepError", "apply", "check_global",
-           "goal_reached", "initial_state", "physical_key", "replay", "robot_names"]
+           "goal_reached", "initial_state", "physical_key", "replay"]
