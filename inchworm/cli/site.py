@@ -11,6 +11,7 @@ from inchworm.errors import ExitCode, PlanRejected
 from inchworm.files import write_atomic
 from inchworm.model.geometry import parse_cell
 from inchworm.model.site import site_text
+from inchworm.simulator.schedule_file import is_schedule_file
 from inchworm.task import Task, load
 
 REPAIR_FILES = ("site.yaml", "domain.pddl", "problem.pddl", "output.sas", "plan.txt", "repair.json", "schedule.json")
@@ -22,7 +23,7 @@ def _task(args: argparse.Namespace) -> Task:
 
 def cmd_state(args: argparse.Namespace) -> int:
     task = _task(args)
-    unit = "time step" if _is_schedule(args.plan) else "step"
+    unit = "time step" if is_schedule_file(args.plan) else "step"
     target = args.output
     site = task.state_at(Path(args.plan), args.at, path=target if target not in (None, "-") else "")
     text = site_text(site, f"the site after {unit} {args.at} of {args.plan}, from {args.problem}")
@@ -31,12 +32,6 @@ def cmd_state(args: argparse.Namespace) -> int:
     else:
         print(f"wrote {write_atomic(Path(target), text)}: {_census(site)}")
     return ExitCode.OK
-
-
-def _is_schedule(plan: str) -> bool:
-    from inchworm.simulator.schedule_file import is_schedule_file
-
-    return Path(plan).is_file() and is_schedule_file(plan)
 
 
 def _census(site) -> str:
@@ -60,7 +55,7 @@ def cmd_repair(args: argparse.Namespace) -> int:
     checked = site.validate(fixed.steps)
     if not checked.ok:
         raise PlanRejected(checked, [s.label for s in fixed.steps], "the repaired plan")
-    unit = "time step" if _is_schedule(args.plan) else "step"
+    unit = "time step" if is_schedule_file(args.plan) else "step"
     comment = (f"the site after {unit} {args.at} of {args.plan}, from {args.problem}, with the faults of "
                f"'inchworm repair': robots failed {', '.join(fixed.failed) or 'none'}, apertures closed "
                f"{', '.join(str(j + 1) for j in fixed.jammed) or 'none'}")
