@@ -18,6 +18,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("inchworm.errors", "inchworm.limits", "inchworm.files", "inchworm.progress", "inchworm.processes"),
     ("inchworm.dsl", "inchworm.actions"),
     ("inchworm.model",),
+    ("inchworm.statics",),
     ("inchworm.compiler",),
     ("inchworm.simulator",),
     ("inchworm.planner",),

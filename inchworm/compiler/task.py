@@ -14,7 +14,8 @@ from inchworm import limits
 from inchworm.compiler import pddl
 from inchworm.compiler.naming import PlanReader
 from inchworm.compiler.variants import VARIANTS, LiftedAction, Variant, lifted_actions
-from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
+from inchworm.dsl.packs import DEFAULT_PACKS, actions_of, load_pack
+from inchworm.dsl.physics import DEFAULT_PHYSICS, Physics, resolve_physics
 from inchworm.dsl.spec import ActionSpec
 from inchworm.errors import InputError, Position
 from inchworm.files import open_atomic, write_atomic
@@ -32,6 +33,7 @@ class CompiledTask:
     specs: tuple[ActionSpec, ...]
     variant: Variant
     actions: tuple[LiftedAction, ...]
+    physics: Physics = DEFAULT_PHYSICS  # the packs' then the problem's ``physics:`` over the defaults
 
     def reader(self) -> PlanReader:
         return PlanReader(self.variant, self.actions)
@@ -69,12 +71,14 @@ def compile_task(problem: str | Path, actions: Sequence[str | Path] | str | Path
     if variant not in VARIANTS:
         known = ", ".join(sorted(VARIANTS))
         raise InputError(Position("<variant>", 1, 1), f"unknown variant '{variant}' (known: {known})")
-    specs = load_actions(tuple(str(a) for a in actions))
+    packs = [load_pack(str(a)) for a in actions]
+    specs = actions_of(packs)
     loaded = load_problem(problem)
     chosen = VARIANTS[variant]
     lifted = lifted_actions(specs, chosen)
     _check_size(loaded, lifted, chosen)
-    return CompiledTask(loaded, specs, chosen, lifted)
+    physics = resolve_physics(*(p.physics for p in packs), loaded.physics)
+    return CompiledTask(loaded, specs, chosen, lifted, physics)
 
 
 def _check_size(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> None:

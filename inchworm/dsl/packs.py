@@ -15,6 +15,7 @@ from inchworm.dsl.source import load_yaml, mapping, sequence
 from inchworm.dsl.spec import ActionSpec, parse_spec
 from inchworm.errors import InputError, Position, quote
 from inchworm.files import exists
+from inchworm.dsl.physics import Overrides, parse_physics
 
 DEFAULT_PACKS = ("paper",)
 PLUGIN_GROUP = "inchworm.packs"
@@ -28,6 +29,7 @@ class Pack:
     path: Path
     actions: tuple[ActionSpec, ...]
     origin: str = "directory"  # "built-in", "plugin DIST VERSION", "directory" or "file"
+    physics: Overrides = ()  # a file holding only ``physics:`` sets the pack's robot (dsl/physics.py)
 
 
 def builtin_packs() -> list[str]:
@@ -89,20 +91,23 @@ def _files(path: Path) -> list[Path]:
 def load_pack(reference: str) -> Pack:
     """A pack from a built-in or plugin name, a directory of YAML files, or one YAML file.
 
-    A file holds one action, or a list of them under ``actions:``.
+    A file holds one action, a list of them under ``actions:``, or the pack's ``physics:``.
     """
     path, origin = _resolve(reference)
     specs: list[ActionSpec] = []
+    physics: Overrides = ()
     for file in _files(path):
         root = load_yaml(file)
-        if isinstance(root.value, dict) and "actions" in root.value:
+        if isinstance(root.value, dict) and "physics" in root.value:
+            physics += parse_physics(mapping(root, required=("physics",), what="a physics file")["physics"])
+        elif isinstance(root.value, dict) and "actions" in root.value:
             items = mapping(root, required=("actions",), what="an action file")
             specs.extend(parse_spec(n) for n in sequence(items["actions"], "actions"))
         else:
             specs.append(parse_spec(root))
     named = origin not in ("directory", "file")
     name = reference if named else path.name if path.is_dir() else path.stem
-    return Pack(name, path, tuple(specs), origin)
+    return Pack(name, path, tuple(specs), origin, physics)
 
 
 def available_packs(references: tuple[str, ...] | list[str] = ()) -> list[Pack]:
@@ -113,9 +118,14 @@ def available_packs(references: tuple[str, ...] | list[str] = ()) -> list[Pack]:
 
 def load_actions(references: tuple[str, ...] | list[str] = DEFAULT_PACKS) -> tuple[ActionSpec, ...]:
     """All actions of the packs named, refusing two actions of one name."""
+    return actions_of([load_pack(r) for r in references])
+
+
+def actions_of(packs: list[Pack]) -> tuple[ActionSpec, ...]:
+    """The actions of ``packs``, refusing two actions of one name."""
     seen: dict[str, ActionSpec] = {}
-    for reference in references:
-        for spec in load_pack(reference).actions:
+    for pack in packs:
+        for spec in pack.actions:
             if spec.name in seen:
                 first = seen[spec.name].source
                 raise InputError(spec.source, f"action '{spec.name}' is already defined at {first}")

@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-from inchworm.dsl.expressions import AXES
-import re
-
-from inchworm.dsl.source import Node, boolean, integer, load_yaml, mapping, sequence, text
 from inchworm import limits
+from inchworm.dsl.expressions import AXES
+from inchworm.dsl.source import Node, boolean, integer, load_yaml, mapping, sequence, text
 from inchworm.errors import InputError, quote
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, add, aperture_frame, box, neighbours, pose_of, unpowered_bar
+from inchworm.dsl.physics import Overrides, parse_physics
 from inchworm.model.terrain import HEIGHTMAP_KEYS, MESH_KEYS, Terrain, goal_shape, heightmap_obstacle, join, mesh_obstacle
 
-PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "transit", "failed", "goal")
+PROBLEM_FIELDS = ("grid", "robots", "apertures", "obstacles", "structure", "transit", "failed", "goal", "physics")
 SITE_KINDS = ("structure", "transit", "failed")
 DEFAULT_PREFIX = {"structure": "s", "transit": "t", "failed": "f", "outside": "r"}
 NAME = re.compile(r"[a-z][a-z0-9_]{0,63}")
@@ -82,6 +82,7 @@ class Problem:
     structure_names: tuple[str, ...] = ()  # one per structure robot; s1, s2... when the file names none
     transit: tuple[SiteRobot, ...] = ()
     failed: tuple[SiteRobot, ...] = ()
+    physics: Overrides = field(default=(), compare=False)  # what ``physics:`` sets (dsl/physics.py)
 
     def inside(self, cell: Cell) -> bool:
         return all(0 <= cell[i] < self.size[i] for i in range(3))
@@ -326,11 +327,11 @@ def parse_problem(root: Node) -> Problem:
     goal, shape = _goal(items["goal"], size)
     failed_cells = frozenset(c for r in failed for c in r.cells)
     problem = Problem(file, size, robots, apertures, obstacles | failed_cells, structure, goal, join([terrain, shape]),
-                      tuple(names["structure"]), transit, failed)
+                      tuple(names["structure"]), transit, failed,
+                      parse_physics(items["physics"]) if "physics" in items else ())
     nodes = {kind: [entry[3] for entry in site[kind]] for kind in SITE_KINDS}
     _check_layout(problem, items, nodes)
-    _check_powered(problem, nodes["structure"])
-    _check_grips(problem, nodes["transit"])
+    _check_site(problem, nodes)
     _check_goal(problem, items["goal"])
     return problem
 
@@ -403,16 +404,10 @@ def site_conflict(problem: Problem) -> str | None:
     return None
 
 
-def _check_powered(problem: Problem, structure_nodes: list[Node]) -> None:
-    found = unpowered_structure(problem)
-    if found is not None:
-        raise structure_nodes[found[0]].fail(found[1])
-
-
-def _check_grips(problem: Problem, transit_nodes: list[Node]) -> None:
-    found = ungripped_transit(problem)
-    if found is not None:
-        raise transit_nodes[found[0]].fail(found[1])
+def _check_site(problem: Problem, nodes: dict[str, list[Node]]) -> None:
+    for found, kind in ((unpowered_structure(problem), "structure"), (ungripped_transit(problem), "transit")):
+        if found is not None:
+            raise nodes[kind][found[0]].fail(found[1])
 
 
 def _check_goal(problem: Problem, node: Node) -> None:

@@ -99,4 +99,7 @@ def site_text(problem: Problem, comment: str = "") -> str:
     if goal.poses:
         lines.append("  robots:")
         lines += [f"    - {{{_pose(p)}}}" for p in goal.poses]
+    if problem.physics:
+        lines.append("physics:")
+        lines += [f"  {key}: {value!r}" for key, value in dict((k, v) for k, v, _ in problem.physics).items()]
     return "\n".join(lines) + "\n"

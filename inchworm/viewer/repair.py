@@ -213,7 +213,7 @@ def read_repair(directory: str | Path) -> Repair:
     if at > len(steps):
         raise fields.fail(["at"], f"step {at} is past the end of the plan, which has {len(steps)} steps")
     before = _replayed(original.problem, steps, plan, at)
-    site = CompiledTask(load_problem(site_file), original.specs, original.variant, original.actions)
+    site = CompiledTask(load_problem(site_file), original.specs, original.variant, original.actions, original.physics)
     _check_site(fields, original.problem, site.problem, before[-1], at)
     _check_faults(fields, site.problem, before[-1], at, failed, jammed)
     repair_steps = site.reader().read(repaired)

@@ -1,0 +1,120 @@
+"""A site as a space frame: nodes at connectors, beams for robots' bodies and for the joints between them.
+
+Structure robots are beams through their four connector nodes. Every pair of face-adjacent
+connectors of two bodies (two robots, or a robot and a rail) is a joint: a beam one pitch
+long whose forces are checked against the connector's capacities. Rails are fixed. A node
+resting on the floor or on an obstacle is a contact, which carries it in compression only.
+Transit and failed robots are loads on whatever they lie on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from inchworm.model.geometry import Cell, neighbours
+from inchworm.dsl.physics import Physics
+from inchworm.model.problem import Problem
+from inchworm.model.state import Robot, State
+
+BODY_SHARES = (1 / 6, 1 / 3, 1 / 3, 1 / 6)  # a uniform robot's weight lumped on its nodes, segment by segment
+
+
+@dataclass(frozen=True)
+class StaticModel:
+    """Nodes (lattice points), beams as node pairs, supports and nodal loads in N (z up)."""
+
+    points: tuple[Cell, ...]
+    owners: tuple[str, ...]  # the robot each node belongs to; "" for a rail
+    fixed: np.ndarray  # bool per node: a rail connector
+    resting: np.ndarray  # bool per node: floor or an obstacle just below
+    bodies: np.ndarray  # (B, 2) node indices, the second one pitch along +axis from the first
+    joints: np.ndarray  # (J, 2) likewise
+    loads: np.ndarray  # (N, 3)
+
+    @property
+    def size(self) -> int:
+        return len(self.points)
+
+    def joint_cells(self, index: int) -> tuple[Cell, Cell]:
+        a, b = self.joints[index]
+        return self.points[a], self.points[b]
+
+
+def _ground_below(problem: Problem, cell: Cell) -> bool:
+    below = (cell[0], cell[1], cell[2] - 1)
+    return cell[2] == 0 or below in problem.terrain_obstacles
+
+
+def static_model(problem: Problem, state: State, physics: Physics) -> StaticModel:
+    """The frame of the structure standing in ``state``, loaded by its weight and by the robots riding it."""
+    skeleton = skeleton_of(problem, tuple(r for r in state.robots if r.structure), physics)
+    return with_riders(problem, skeleton, state, physics)
+
+
+def skeleton_of(problem: Problem, structure: tuple[Robot, ...], physics: Physics) -> StaticModel:
+    """The frame of ``structure`` (the rails included) under its own weight."""
+    points: list[Cell] = [c for r in structure for c in r.cells]
+    owners = [r.name for r in structure for _ in r.cells]
+    index = {cell: i for i, cell in enumerate(points)}
+    for cell in sorted(problem.anchors):
+        index[cell] = len(points)
+        points.append(cell)
+        owners.append("")
+    count = len(points)
+    fixed = np.zeros(count, dtype=bool)
+    fixed[len(structure) * 4:] = True
+    resting = np.array([not fixed[i] and _ground_below(problem, c) for i, c in enumerate(points)], dtype=bool)
+    bodies = [_ordered(index[a], index[b], a, b) for r in structure for a, b in zip(r.cells, r.cells[1:])]
+    joints = _joints(points, owners, index, fixed)
+    loads = np.zeros((count, 3))
+    for robot in structure:
+        for share, cell in zip(BODY_SHARES, robot.cells):
+            loads[index[cell], 2] -= share * physics.weight
+    return StaticModel(tuple(points), tuple(owners), fixed, resting, _pairs(bodies), _pairs(joints), loads)
+
+
+def with_riders(problem: Problem, skeleton: StaticModel, state: State, physics: Physics) -> StaticModel:
+    """``skeleton`` loaded also by the transit robots of ``state`` and by the failed robots."""
+    riders = [(r, physics.transit_factor) for r in state.robots if not r.structure]
+    riders += [(Robot(f.name, f.cells, False), 1.0) for f in problem.failed]
+    if not riders:
+        return skeleton
+    index = {cell: i for i, cell in enumerate(skeleton.points)}
+    loads = skeleton.loads.copy()
+    for robot, factor in riders:
+        _carry(problem, robot, factor * physics.weight, index, loads)
+    return replace(skeleton, loads=loads)
+
+
+def _ordered(i: int, j: int, a: Cell, b: Cell) -> tuple[int, int]:
+    return (i, j) if sum(b) > sum(a) else (j, i)
+
+
+def _pairs(pairs: list[tuple[int, int]]) -> np.ndarray:
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+def _joints(points: list[Cell], owners: list[str], index: dict[Cell, int], fixed: np.ndarray) -> list[tuple[int, int]]:
+    found: list[tuple[int, int]] = []
+    for i, cell in enumerate(points):
+        if fixed[i]:
+            continue
+        for other in neighbours(cell):
+            j = index.get(other)
+            if j is None or owners[j] == owners[i] and owners[i] != "":
+                continue
+            if fixed[j] or i < j:
+                found.append(_ordered(i, j, cell, other))
+    return found
+
+
+def _carry(problem: Problem, robot: Robot, weight: float, index: dict[Cell, int], loads: np.ndarray) -> None:
+    """A rider's weight, shared equally by the connectors it lies on or beside and the ground below it."""
+    own = set(robot.cells)
+    carriers = sorted({index[n] for c in robot.cells for n in neighbours(c) if n in index and n not in own})
+    ground = sum(1 for c in robot.cells if _ground_below(problem, c))
+    share = weight / max(1, len(carriers) + ground)
+    for node in carriers:
+        loads[node, 2] -= share

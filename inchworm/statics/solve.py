@@ -1,0 +1,195 @@
+"""The linear-elastic solve of a static model: a sparse stiffness matrix, contacts by active set, joint forces.
+
+Beams are Euler-Bernoulli 3D frame elements (OpenSees' ``elasticBeamColumn``), all one
+pitch long and of one square section, so six element matrices serve every model: body or
+joint, along x, y or z. A contact is held in all six directions while the ground pushes
+on it and released when it would pull (the active-set iteration below).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix, csc_matrix, csr_matrix
+from scipy.sparse.linalg import splu
+
+from inchworm.model.geometry import Cell
+from inchworm.dsl.physics import Physics
+from inchworm.statics.frame import StaticModel
+
+CAPACITIES = ("moment", "torsion", "shear", "tension")
+MAX_CONTACT_ROUNDS = 60
+
+
+class StaticsError(Exception):
+    """The frame is a mechanism: some part of it is held by nothing."""
+
+
+def local_stiffness(physics: Physics, scale: float = 1.0) -> np.ndarray:
+    """The 12x12 stiffness of a beam one pitch long in its local axes (u, v, w, then rotations; node i, node j)."""
+    length, e, g = physics.pitch, physics.youngs_modulus * scale, physics.shear_modulus * scale
+    area, inertia, torsion = physics.area, physics.inertia, physics.torsion_constant
+    k = np.zeros((12, 12))
+    axial, twist = e * area / length, g * torsion / length
+    for i, j, value in ((0, 0, axial), (0, 6, -axial), (6, 6, axial), (3, 3, twist), (3, 9, -twist), (9, 9, twist)):
+        k[i, j] = value
+    b12, b6, b4, b2 = (12 * e * inertia / length ** 3, 6 * e * inertia / length ** 2,
+                       4 * e * inertia / length, 2 * e * inertia / length)
+    for v, r, sign in ((1, 5, 1.0), (2, 4, -1.0)):  # bending in the u-v plane (about w), then in u-w (about v)
+        entries = ((v, v, b12), (v, r, sign * b6), (v, v + 6, -b12), (v, r + 6, sign * b6),
+                   (r, r, b4), (r, v + 6, -sign * b6), (r, r + 6, b2),
+                   (v + 6, v + 6, b12), (v + 6, r + 6, -sign * b6), (r + 6, r + 6, b4))
+        for i, j, value in entries:
+            k[i, j] = value
+    return np.triu(k) + np.triu(k, 1).T
+
+
+def rotation(axis: int) -> np.ndarray:
+    """Rows: the local u, v, w of a beam along +axis in world coordinates (w in the plane of u and world z, or x)."""
+    u = np.eye(3)[axis]
+    helper = np.array([1.0, 0.0, 0.0]) if axis == 2 else np.array([0.0, 0.0, 1.0])
+    v = np.cross(helper, u)
+    v /= np.linalg.norm(v)
+    return np.vstack([u, v, np.cross(u, v)])
+
+
+def transformation(axis: int) -> np.ndarray:
+    return np.kron(np.eye(4), rotation(axis))
+
+
+def _axes(model: StaticModel, pairs: np.ndarray) -> np.ndarray:
+    points = np.array(model.points, dtype=np.int64).reshape(-1, 3)
+    return np.argmax(points[pairs[:, 1]] - points[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(0, int)
+
+
+@dataclass
+class Stiffness:
+    """The assembled stiffness of a model, and its factorisations by set of active contacts."""
+
+    model: StaticModel
+    physics: Physics
+    matrix: csr_matrix = field(init=False)
+    groups: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(init=False)  # pairs, T, k, is_joint
+    factors: dict[frozenset[int], tuple[np.ndarray, object]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.groups = []
+        body, joint = local_stiffness(self.physics), local_stiffness(self.physics, self.physics.joint_stiffness)
+        rows, cols, data = [], [], []
+        for pairs, local, is_joint in ((self.model.bodies, body, False), (self.model.joints, joint, True)):
+            axes = _axes(self.model, pairs)
+            for axis in range(3):
+                chosen = pairs[axes == axis]
+                if not len(chosen):
+                    continue
+                t = transformation(axis)
+                world = t.T @ local @ t
+                dofs = np.hstack([6 * chosen[:, :1] + np.arange(6), 6 * chosen[:, 1:] + np.arange(6)])
+                rows.append(np.repeat(dofs, 12, axis=1).ravel())
+                cols.append(np.tile(dofs, (1, 12)).ravel())
+                data.append(np.tile(world.ravel(), len(chosen)))
+                self.groups.append((chosen, t, local, np.full(len(chosen), is_joint)))
+        size = 6 * self.model.size
+        join = (lambda parts: np.concatenate(parts)) if rows else (lambda parts: np.zeros(0))
+        self.matrix = coo_matrix((join(data), (join(rows).astype(np.int64), join(cols).astype(np.int64))),
+                                 shape=(size, size)).tocsr()
+
+    def factor(self, held: np.ndarray) -> tuple[np.ndarray, object]:
+        """The free degrees of freedom when the nodes ``held`` are fixed, and the LU factors of their block."""
+        key = frozenset(np.flatnonzero(held).tolist())
+        if key not in self.factors:
+            free = np.flatnonzero(~np.repeat(held, 6))
+            block = csc_matrix(self.matrix[free][:, free])
+            try:
+                lu = splu(block) if len(free) else None
+            except RuntimeError as error:  # "Factor is exactly singular"
+                raise StaticsError(f"the frame is a mechanism ({error})") from None
+            self.factors[key] = (free, lu)
+        return self.factors[key]
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """The joints' forces (N, N·m) and utilisations; ``governing`` indexes ``CAPACITIES``."""
+
+    model: StaticModel
+    displacement: np.ndarray  # (N, 6)
+    moment: np.ndarray  # (J,) bending at the joint's interface, resultant
+    torsion: np.ndarray
+    shear: np.ndarray
+    tension: np.ndarray  # axial force, tension positive
+    utilisation: np.ndarray
+    governing: np.ndarray
+    released: tuple[Cell, ...]  # contacts the ground would have had to pull, so left free
+
+    @property
+    def peak(self) -> float:
+        return float(self.utilisation.max()) if len(self.utilisation) else 0.0
+
+    def worst(self) -> int | None:
+        """The index of the most utilised joint, or None when there is none."""
+        return int(np.argmax(self.utilisation)) if len(self.utilisation) else None
+
+    def by_connector(self) -> dict[Cell, float]:
+        """Each connector's utilisation: the largest of the joints it takes part in."""
+        found: dict[Cell, float] = {}
+        for (a, b), value in zip(self.model.joints, self.utilisation):
+            for node in (a, b):
+                cell = self.model.points[node]
+                found[cell] = max(found.get(cell, 0.0), float(value))
+        return found
+
+
+def analyse(model: StaticModel, physics: Physics, stiffness: Stiffness | None = None) -> Analysis:
+    """Displacements, joint forces and utilisations of ``model`` under its loads."""
+    stiffness = stiffness if stiffness is not None else Stiffness(model, physics)
+    loads = np.zeros((model.size, 6))
+    loads[:, :3] = model.loads
+    held = model.fixed | model.resting
+    tolerance = 1e-9 * max(physics.weight, float(np.abs(model.loads).max(initial=0.0)))
+    for _ in range(MAX_CONTACT_ROUNDS):
+        displacement = _displacement(stiffness, held, loads)
+        pulled = model.resting & held & (_reactions(stiffness, displacement, loads)[:, 2] < -tolerance)
+        pressed = model.resting & ~held & (displacement[:, 2] < -1e-12)
+        if not pulled.any() and not pressed.any():
+            break
+        held = (held & ~pulled) | pressed
+    released = tuple(model.points[i] for i in np.flatnonzero(model.resting & ~held))
+    return _joint_forces(model, physics, stiffness, displacement, released)
+
+
+def _displacement(stiffness: Stiffness, held: np.ndarray, loads: np.ndarray) -> np.ndarray:
+    free, lu = stiffness.factor(held)
+    full = np.zeros(loads.size)
+    if lu is not None:
+        full[free] = lu.solve(loads.ravel()[free])
+    if not np.isfinite(full).all():
+        raise StaticsError("the frame is a mechanism (the solve is not finite)")
+    return full.reshape(-1, 6)
+
+
+def _reactions(stiffness: Stiffness, displacement: np.ndarray, loads: np.ndarray) -> np.ndarray:
+    return (stiffness.matrix @ displacement.ravel()).reshape(-1, 6) - loads
+
+
+def _joint_forces(model: StaticModel, physics: Physics, stiffness: Stiffness, displacement: np.ndarray,
+                  released: tuple[Cell, ...]) -> Analysis:
+    count = len(model.joints)
+    forces = np.zeros((count, 12))
+    position = {tuple(pair): i for i, pair in enumerate(model.joints.tolist())}
+    for pairs, t, local, is_joint in stiffness.groups:
+        if not is_joint[0]:
+            continue
+        ends = np.hstack([displacement[pairs[:, 0]], displacement[pairs[:, 1]]])
+        rows = [position[tuple(pair)] for pair in pairs.tolist()]
+        forces[rows] = ends @ t.T @ local.T
+    tension = forces[:, 6]
+    shear = np.hypot(forces[:, 1], forces[:, 2])
+    torsion = np.abs(forces[:, 9])
+    moment = np.hypot((forces[:, 10] - forces[:, 4]) / 2, (forces[:, 11] - forces[:, 5]) / 2)
+    ratios = np.vstack([moment / physics.moment_capacity, torsion / physics.moment_capacity,
+                        shear / physics.shear_capacity, np.maximum(tension, 0.0) / physics.tension_capacity])
+    governing = np.argmax(ratios, axis=0) if count else np.zeros(0, int)
+    utilisation = ratios.max(axis=0) if count else np.zeros(0)
+    return Analysis(model, displacement, moment, torsion, shear, tension, utilisation, governing, released)
