@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from inchworm.model.problem import Problem
     from inchworm.planner.repair import Repair
     from inchworm.simulator.schedule import Schedule
+    from inchworm.statics.check import StaticsReport
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,16 @@ class Task(CompiledTask):
     def validate(self, plan: PlanLike) -> Replay:
         """Replay a plan in the simulator; ``.ok`` tells whether it is valid, ``.reason`` why not."""
         return replay(self.problem, self.steps(plan))
+
+    def statics(self, plan: PlanLike, name: str = "the plan") -> StaticsReport:
+        """The frame analysed at the start and after every step (docs/model.md, "Statics"); raises PlanRejected for an invalid plan."""
+        from inchworm.statics.check import check_states
+
+        steps = self.steps(plan)
+        checked = replay(self.problem, steps)
+        if not checked.ok:
+            raise PlanRejected(checked, [s.label for s in steps], name)
+        return check_states(self.problem, checked.states, self.physics)
 
     def schedule(self, plan: PlanLike, name: str = "the plan") -> Schedule:
         """The plan in parallel time steps, checked (docs/schedules.md); raises PlanRejected for an invalid plan."""

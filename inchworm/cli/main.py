@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from inchworm.authoring.command import plan_count
-from inchworm.cli.schedule import cmd_schedule
+from inchworm.cli.schedule import cmd_schedule, key_value_lines
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm import limits
@@ -79,12 +79,17 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if is_schedule_file(args.plan):
         from inchworm.cli.schedule import validate_schedule_file
 
-        return validate_schedule_file(task, args.plan)
-    steps = task.steps(Path(args.plan))
-    result = task.validate(steps)
-    if not result.ok:
-        raise PlanRejected(result, [s.label for s in steps], str(args.plan))
-    print(f"{args.plan}: valid, {len(steps)} steps reach the goal")
+        validate_schedule_file(task, args.plan)
+    else:
+        steps = task.steps(Path(args.plan))
+        result = task.validate(steps)
+        if not result.ok:
+            raise PlanRejected(result, [s.label for s in steps], str(args.plan))
+        print(f"{args.plan}: valid, {len(steps)} steps reach the goal")
+    if args.statics:
+        from inchworm.cli.statics import checked_statics, statics_line
+
+        print(statics_line(checked_statics(task, args.plan)[0]))
     return ExitCode.OK
 
 
@@ -93,12 +98,11 @@ def cmd_stats(args: argparse.Namespace) -> int:
 
     task = load_task(args)
     stats = task_stats(task.problem, task.actions, task.variant, translator=args.translator)
-    if args.json:
-        print(json.dumps(stats, indent=2))
-    else:
-        width = max(len(k) for k in stats)
-        for key, value in stats.items():
-            print(f"{key:<{width}}  {value}")
+    if args.plan is not None:
+        from inchworm.cli.statics import statics_figures
+
+        stats.update(statics_figures(task, args.plan))
+    print(json.dumps(stats, indent=2) if args.json else "\n".join(key_value_lines(stats)))
     return ExitCode.OK
 
 
@@ -256,6 +260,9 @@ def _add_task_commands(commands) -> None:
     validate = commands.add_parser("validate", help="replay a plan (or check a schedule) in the simulator")
     _add_common(validate)
     validate.add_argument("plan", metavar="PLAN|SCHEDULE.json")
+    validate.add_argument("--statics", action="store_true",
+                          help="also analyse the frame after every step against the connectors' capacities "
+                               "(exit 4 at the first overload)")
     validate.set_defaults(run=cmd_validate)
 
     schedule = commands.add_parser("schedule", help="group a plan's steps into parallel time steps")
@@ -271,6 +278,8 @@ def _add_task_commands(commands) -> None:
     stats.add_argument("--json", action="store_true")
     stats.add_argument("--translator", action="store_true",
                        help="also run Fast Downward's translator and report its counts")
+    stats.add_argument("--plan", default=None, metavar="PLAN|SCHEDULE.json",
+                       help="also report the plan's peak connector utilisation (docs/model.md, Statics)")
     stats.set_defaults(run=cmd_stats)
 
 

@@ -61,7 +61,7 @@ class Overload:
     capacity: str
 
     def text(self) -> str:
-        return (f"connector {cell_text(self.connector)} of robot {self.robot} at {self.utilisation:.0%} of its "
+        return (f"connector {cell_text(self.connector)} of robot {self.robot} at {self.utilisation * 100:.0f} % of its "
                 f"{self.capacity} capacity (the joint with {cell_text(self.other)})")
 
 
