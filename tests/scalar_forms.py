@@ -176,6 +176,20 @@ obstacles:
 goal:
   reach: [10, 2, 0]
 """
+PHYSICS_PROBLEM = """grid: [12, 3, 4]
+robots: 1
+apertures: [{at: [0, 0, 2], axis: x}]
+structure: [{at: [4, 0, 1], axis: x}]
+goal: {reach: [6, 0, 3]}
+physics:
+  robot_mass: «robot_mass»
+  moment_capacity: «moment_capacity»
+  transit_factor: «transit_factor»
+"""
+PHYSICS_PACK = """physics:
+  section_wall: «section_wall»
+  service_load: «service_load»
+"""
 PACK = """actions:
   - name: «name»
     description: «description»
@@ -234,7 +248,9 @@ TEMPLATES = [
     Template("problem", GRID_LIST, {"grid_x": "6", "grid_y": "4", "grid_z": "4", "goal_axis": "x", "occupied_x": "2"}),
     Template("problem", TERRAIN, {"heightmap": "ridge.png", "heightmap_scale": "0.02", "mesh": "box.stl",
                                   "mesh_scale": "2", "offset_x": "0"}),
+    Template("problem", PHYSICS_PROBLEM, {"robot_mass": "2.5", "moment_capacity": "50", "transit_factor": "1.5"}),
     Template("pack", PACK, PACK_DEFAULTS),
+    Template("pack", PHYSICS_PACK, {"section_wall": "0.003", "service_load": "0"}),
     Template("sweep", SWEEP, SWEEP_DEFAULTS),
     Template("sweep", SWEEP_CELLS, {"cell_grid": "6", "cell_robots": "3", "goal": "reach-floor"}),
 ]
