@@ -163,7 +163,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         return _view_repair(args)
     from inchworm.viewer.command import view
 
-    return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve)
+    return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve, args.statics)
 
 
 def _view_repair(args: argparse.Namespace) -> int:
@@ -176,6 +176,9 @@ def _view_repair(args: argparse.Namespace) -> int:
     if given:
         raise UsageError(f"inchworm view: error: {given[0]} does not go with a repair directory: its repair.json "
                          "names the problem, the plans, the packs and the variant")
+    if args.statics:
+        raise UsageError("inchworm view: error: --statics does not go with a repair directory: view its site.yaml "
+                         "and plan.txt with --statics instead")
     return view_repair(args.problem, args.html, args.png, args.no_serve)
 
 
@@ -356,6 +359,8 @@ def _add_views(commands) -> None:
     view.add_argument("--mesh", default=None, metavar="FILE")
     view.add_argument("--png", default=None, metavar="FILE")
     view.add_argument("--no-serve", action="store_true", help="do not start the live server")
+    view.add_argument("--statics", action="store_true",
+                      help="colour the structure by connector utilisation at each step, 0 to 150 %% of capacity")
     view.set_defaults(run=cmd_view)
 
     reach = commands.add_parser("reach", help="the lattice points some build with these packs could ever touch")

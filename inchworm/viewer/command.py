@@ -1,4 +1,4 @@
-"""``inchworm view PROBLEM.yaml [--plan PLAN] [--html FILE] [--mesh FILE] [--png FILE] [--no-serve]``."""
+"""``inchworm view PROBLEM.yaml [--plan PLAN] [--statics] [--html FILE] [--mesh FILE] [--png FILE] [--no-serve]``."""
 
 from __future__ import annotations
 
@@ -129,11 +129,14 @@ def serve(server: Server, scene: Scene) -> ExitCode:
 
 
 def _present(task: Task, states: list[State], labels: list[str], html: str | Path | None,
-             png: str | Path | None, unit: str = "step") -> tuple[Server, Scene]:
-    """Start meshcat's server, draw the scene, and write the page or its screenshot when asked."""
+             png: str | Path | None, unit: str = "step", statics: bool = False) -> tuple[Server, Scene]:
+    """Start meshcat's server, draw the scene (the structure coloured by utilisation with ``statics``), and write
+    the page or its screenshot when asked."""
     from inchworm.viewer.scene import build_scene
+    from inchworm.viewer.statics import analyse_states
 
-    scene = build_scene(task.problem, states, labels, unit)
+    analysed = analyse_states(task.problem, states, task.physics) if statics else None
+    scene = build_scene(task.problem, states, labels, unit, analysed)
     return present(scene, html, png), scene
 
 
@@ -162,19 +165,20 @@ def present(scene: Scene, html: str | Path | None, png: str | Path | None,
 
 
 def show(task: Task, plan: PlanLike | None = None, html: str | Path | None = None,
-         png: str | Path | None = None) -> Server:
-    """The API's view: a live meshcat viewer of the task and the plan's states (or a schedule's time steps).
+         png: str | Path | None = None, statics: bool = False) -> Server:
+    """The API's view: a live meshcat viewer of the task and the plan's states (or a schedule's time steps),
+    with ``statics`` the structure coloured by connector utilisation.
 
     Returns the running ``Server`` (in Jupyter it displays the viewer inline); ``.stop()`` it when done.
     """
     if png is not None:
         chromium()
     states, labels, unit = _states(task, plan)
-    return _present(task, states, labels, html, png, unit)[0]
+    return _present(task, states, labels, html, png, unit, statics)[0]
 
 
 def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str | None = None,
-         png: str | None = None, no_serve: bool = False) -> int:
+         png: str | None = None, no_serve: bool = False, statics: bool = False) -> int:
     """The ``view`` command: files first, then the live server until Ctrl-C (unless ``no_serve``)."""
     mesh_path = _mesh_target(mesh)
     states, labels, unit = _states(task, Path(plan) if plan else None, str(plan))
@@ -184,7 +188,7 @@ def view(task: Task, plan: str | None = None, html: str | None = None, mesh: str
         _export(task.problem, states[-1], mesh_path, plan or task.problem.path)
     if no_serve and html is None and png is None:
         return ExitCode.OK
-    server, scene = _present(task, states, labels, html, png, unit)
+    server, scene = _present(task, states, labels, html, png, unit, statics)
     try:
         return ExitCode.OK if no_serve else serve(server, scene)
     finally:

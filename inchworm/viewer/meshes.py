@@ -72,6 +72,24 @@ def robot_heads(robots: Sequence[Sequence[Cell]]) -> trimesh.Trimesh:
     return boxes(bars[:, 0], (CONNECTOR,) * 3)
 
 
+def coloured_bars(robots: Sequence[Sequence[Cell]], connectors: np.ndarray,
+                  bridges: np.ndarray) -> tuple[trimesh.Trimesh, np.ndarray]:
+    """Whole robots in one mesh and an rgb per vertex: each connector cube in ``connectors`` (n, 4, 3), each
+    bridge in ``bridges`` (n, 3, 3)."""
+    bars = _bars(robots)
+    if len(bars) == 0:
+        return empty(), np.zeros((0, 3))
+    cubes = boxes(bars.reshape(-1, 3), (CONNECTOR,) * 3)
+    middles = (bars[:, 1:] + bars[:, :-1]) / 2
+    along = np.abs(bars[:, 1:] - bars[:, :-1])
+    bridge = along * (1 - CONNECTOR) + (1 - along) * BRIDGE
+    mesh = merge([cubes, boxes(middles.reshape(-1, 3), bridge.reshape(-1, 3))])
+    per_box = len(_BOX_VERTICES)
+    colours = np.concatenate([np.repeat(np.asarray(connectors, dtype=float).reshape(-1, 3), per_box, axis=0),
+                              np.repeat(np.asarray(bridges, dtype=float).reshape(-1, 3), per_box, axis=0)])
+    return mesh, colours
+
+
 def robot_volume() -> float:
     """The volume of one robot as drawn: four connector cubes and three bridges."""
     return ROBOT_LENGTH * CONNECTOR**3 + (ROBOT_LENGTH - 1) * (1 - CONNECTOR) * BRIDGE**2

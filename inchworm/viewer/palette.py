@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -50,3 +51,43 @@ OTHER_POSE = Style("mover's other pose", _rgb(0x3A4A66), lines=True)
 
 BACKGROUND_TOP = _rgb(0xF7F8FA)
 BACKGROUND_BOTTOM = _rgb(0xD5DAE1)
+
+# ``inchworm view --statics``: structure coloured by connector utilisation (1.0 = at capacity) on one fixed scale.
+UTILISATION_TOP = 1.5  # the end of the scale; anything beyond is drawn in its colour
+UTILISATION_STEP = 0.05  # robots are coloured in steps of 5 %, so a state's colours are few
+UTILISATION_TICKS = (0.0, 0.5, 1.0, 1.5)
+_WITHIN = ((0.0, 0x2AA198), (0.5, 0xEBD24B), (0.75, 0xF59A45), (1.0, 0xD73027))  # teal, yellow, orange, red
+_OVER = ((1.0, 0xB0179E), (1.5, 0x3A0A48))  # over capacity: magenta darkening to near-black violet
+UTILISED = Style("structure robot (by utilisation)", _rgb(0xD73027))
+
+
+def _ramp(stops: tuple[tuple[float, int], ...], value: float) -> tuple[float, float, float]:
+    for (low, a), (high, b) in zip(stops, stops[1:]):
+        if value <= high:
+            t = (value - low) / (high - low)
+            return tuple(x + t * (y - x) for x, y in zip(_rgb(a), _rgb(b)))  # type: ignore[return-value]
+    return _rgb(stops[-1][1])
+
+
+def utilisation_rgb(value: float) -> tuple[float, float, float]:
+    """The colour of a utilisation: green at 0 through yellow to red at 1.0, then magenta to near-black at 1.5."""
+    if value > 1.0:
+        return _ramp(_OVER, min(value, UTILISATION_TOP))
+    return _ramp(_WITHIN, max(value, 0.0))
+
+
+def utilisation_level(value: float) -> int:
+    """The step of the scale a utilisation is drawn in: ``ceil(value / 5 %)``, over capacity exactly when above 1.0."""
+    top = round(UTILISATION_TOP / UTILISATION_STEP)
+    full = round(1.0 / UTILISATION_STEP)
+    steps = math.ceil(value / UTILISATION_STEP - 1e-9)
+    return min(max(steps, full + 1), top) if value > 1.0 else min(max(steps, 0), full)
+
+
+def level_rgb(level: int) -> tuple[float, float, float]:
+    """The colour of a step of the scale (that of its upper end)."""
+    return utilisation_rgb(level * UTILISATION_STEP)
+
+
+def overloaded(level: int) -> bool:
+    return level * UTILISATION_STEP > 1.0 + 1e-9

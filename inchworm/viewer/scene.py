@@ -10,7 +10,8 @@ animation only toggles the ``visible`` property of these buffers.
 
 Each frame also names the problem in force, so a timeline can change its site: failed
 robots and closed apertures are drawn once per run of frames that holds them (a repair
-shows the original plan, the fault, then the repaired plan on one page).
+shows the original plan, the fault, then the repaired plan on one page), and may carry its statics: the
+structure is then coloured by connector utilisation (``inchworm view --statics``), one colour per vertex.
 """
 
 from __future__ import annotations
@@ -31,8 +32,9 @@ from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
 from inchworm.model.state import State, goal_reached
 from inchworm.viewer import meshes, palette
-from inchworm.viewer.hud import Panel, legend_panel, text_panel
+from inchworm.viewer.hud import Panel, legend_panel, text_panel, utilisation_panel
 from inchworm.viewer.palette import Style
+from inchworm.viewer.statics import StepStatics, robot_levels
 
 STEPS_PER_SECOND = 1
 ROOT = "/meshcat/inchworm"
@@ -59,6 +61,7 @@ class Part:
     mesh: trimesh.Trimesh | None = None
     segments: np.ndarray | None = None
     frames: tuple[int, int] | None = None
+    colours: np.ndarray | None = None  # an rgb per vertex of ``mesh``, drawn instead of the style's colour
 
 
 @dataclass(frozen=True)
@@ -92,12 +95,13 @@ class Scene:
 @dataclass(frozen=True)
 class Frame:
     """One state of the animation: the robots, the problem in force (its failed robots, closed apertures and goal),
-    the heading of its label and an optional line under the counts."""
+    the heading of its label, an optional line under the counts and optionally its statics."""
 
     problem: Problem
     state: State
     heading: str
     note: str = ""
+    statics: StepStatics | None = None
 
 
 def appearances(frames: Sequence[Collection[K]]) -> list[tuple[K, int, int]]:
@@ -120,6 +124,30 @@ def spans(states: Sequence[State]) -> list[tuple[tuple[Cell, ...], bool, int, in
     return sorted(((*key, first, last) for key, first, last in found), key=lambda s: (s[2], s[3], s[0]))
 
 
+def level_spans(levels: Sequence[dict[tuple[Cell, ...], tuple[int, ...]]]) -> list[tuple[tuple, int, int]]:
+    """Every appearance of a structure robot in one set of colour steps: ((cells, steps), first state, last state)."""
+    found = appearances([set(state.items()) for state in levels])
+    return sorted(found, key=lambda s: (s[1], s[2], s[0]))
+
+
+def utilised_parts(levels: Sequence[dict[tuple[Cell, ...], tuple[int, ...]]]) -> list[Part]:
+    """The structure robots of every state coloured by utilisation, merged per segment-tree node, a colour per
+    vertex."""
+    steps = len(levels) - 1
+    layers: dict[tuple[int, int], list[tuple[tuple[Cell, ...], tuple[int, ...]]]] = {}
+    for key, first, last in level_spans(levels):
+        for node in cover(first, last, 0, steps):
+            layers.setdefault(node, []).append(key)
+    parts = []
+    for (low, high), robots in sorted(layers.items()):
+        connectors = np.array([[palette.level_rgb(level) for level in steps_] for _, steps_ in robots])
+        bridges = np.array([[palette.level_rgb(max(steps_))] * 3 for _, steps_ in robots])
+        mesh, colours = meshes.coloured_bars([cells for cells, _ in robots], connectors, bridges)
+        parts.append(Part(f"{ROOT}/robots/{low:04d}-{high:04d}/utilised", palette.UTILISED, mesh, frames=(low, high),
+                          colours=colours))
+    return parts
+
+
 def cover(first: int, last: int, low: int, high: int) -> list[tuple[int, int]]:
     """The segment-tree nodes over ``low..high`` whose union is ``first..last``."""
     if first <= low and high <= last:
@@ -133,11 +161,14 @@ def cover(first: int, last: int, low: int, high: int) -> list[tuple[int, int]]:
     return nodes
 
 
-def robot_parts(states: Sequence[State]) -> list[Part]:
-    """The robots of every state, merged per segment-tree node and colour class."""
+def robot_parts(states: Sequence[State], statics: Sequence[StepStatics] | None = None) -> list[Part]:
+    """The robots of every state, merged per segment-tree node and colour class; with ``statics`` (one per state)
+    the structure robots are coloured by utilisation."""
     steps = len(states) - 1
     layers: dict[tuple[int, int], dict[bool, list[tuple[Cell, ...]]]] = {}
     for cells, structure, first, last in spans(states):
+        if structure and statics is not None:
+            continue
         for node in cover(first, last, 0, steps):
             layers.setdefault(node, {True: [], False: []})[structure].append(cells)
     parts = []
@@ -148,6 +179,8 @@ def robot_parts(states: Sequence[State]) -> list[Part]:
                 parts.append(Part(f"{path}/{name}", style, meshes.robot_bodies(kinds[structure]), frames=(low, high)))
         heads = kinds[True] + kinds[False]
         parts.append(Part(f"{path}/connector1", palette.CONNECTOR1, meshes.robot_heads(heads), frames=(low, high)))
+    if statics is not None:
+        parts += utilised_parts([robot_levels(state, s) for state, s in zip(states, statics)])
     return parts
 
 
@@ -226,12 +259,13 @@ def _state_line(problem: Problem, state: State) -> str:
     return line + (" · goal reached" if goal_reached(problem, state) else "")
 
 
-def _legend_styles(problem: Problem, site: Sequence[Problem] = ()) -> list[Style]:
+def _legend_styles(problem: Problem, site: Sequence[Problem] = (), statics: bool = False) -> list[Style]:
     """What the legend lists: the kinds of thing drawn for ``problem``, with the failed robots and apertures of the
-    problems in force in later frames (``site``)."""
+    problems in force in later frames (``site``); with ``statics`` the utilisation scale stands for structure."""
     problems = [problem, *site]
     apertures = [a for p in problems for a in p.apertures]
-    styles = [palette.STRUCTURE, palette.TRANSIT, palette.CONNECTOR1]
+    styles = [] if statics else [palette.STRUCTURE]
+    styles += [palette.TRANSIT, palette.CONNECTOR1]
     styles += [palette.FAILED] if any(p.failed for p in problems) else []
     styles += [palette.RAIL]
     styles += [palette.APERTURE] if any(not a.closed for a in apertures) else []
@@ -248,19 +282,39 @@ def _legend_styles(problem: Problem, site: Sequence[Problem] = ()) -> list[Style
     return styles + [palette.BOUNDS]
 
 
-def plan_frames(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step") -> list[Frame]:
-    """The frames of a plan's states (or a schedule's: ``unit`` is then "time step"), headed by the step's label."""
+def plan_frames(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step",
+                statics: Sequence[StepStatics] | None = None) -> list[Frame]:
+    """The frames of a plan's states (or a schedule's: ``unit`` is then "time step"), headed by the step's label,
+    with each state's ``statics`` when given."""
     name = Path(problem.path).name
     steps = len(states) - 1
     return [Frame(problem, state, f"{name}: initial state" if index == 0 else
-                  f"{name}: {unit} {index}/{steps}  {labels[index - 1]}") for index, state in enumerate(states)]
+                  f"{name}: {unit} {index}/{steps}  {labels[index - 1]}",
+                  statics=statics[index] if statics is not None else None) for index, state in enumerate(states)]
+
+
+def utilisation_parts(frames: Sequence[Frame], bottom: float) -> tuple[list[HudPart], float]:
+    """Each frame's utilisation scale, peak and worst joint, bottom edge at ``bottom``; and the height above them."""
+    steps = len(frames) - 1
+    parts, top = [], bottom
+    for index, frame in enumerate(frames):
+        if frame.statics is None:
+            continue
+        panel = utilisation_panel(frame.statics.peak, frame.statics.lines())
+        scale = min(1.0, HUD_MAX_WIDTH / panel.width)
+        parts.append(HudPart(f"{HUD}/statics/{index:04d}", panel, bottom + panel.height * scale / 2, scale,
+                             (index, index) if steps else None))
+        top = max(top, bottom + panel.height * scale + HUD_MARGIN / 2)
+    return parts, top
 
 
 def hud_parts(frames: Sequence[Frame], styles: Sequence[Style]) -> tuple[list[HudPart], list[str]]:
-    """The legend of ``styles`` and one label per frame, stacked from the bottom of the view; and the page titles."""
+    """The legend of ``styles``, the frames' utilisation scales if any, and one label per frame, stacked from the
+    bottom of the view; and the page titles."""
     steps = len(frames) - 1
     legend, label_bottom = legend_part(styles)
-    parts = [legend]
+    statics, label_bottom = utilisation_parts(frames, label_bottom)
+    parts = [legend, *statics]
     titles = []
     for index, frame in enumerate(frames):
         lines = [frame.heading, _state_line(frame.problem, frame.state)] + ([frame.note] if frame.note else [])
@@ -310,9 +364,11 @@ def frame_camera(cells: np.ndarray, hud_fraction: float,
     return target, back * distance
 
 
-def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step") -> Scene:
-    """Everything to draw for ``states`` (the initial state first) reached by the steps (or time steps) ``labels``."""
-    return timeline_scene(problem, plan_frames(problem, states, labels, unit))
+def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step",
+                statics: Sequence[StepStatics] | None = None) -> Scene:
+    """Everything to draw for ``states`` (the initial state first) reached by the steps (or time steps) ``labels``,
+    the structure coloured by ``statics`` (one per state) when given."""
+    return timeline_scene(problem, plan_frames(problem, states, labels, unit, statics))
 
 
 def timeline_scene(world: Problem, frames: Sequence[Frame]) -> Scene:
@@ -320,18 +376,21 @@ def timeline_scene(world: Problem, frames: Sequence[Frame]) -> Scene:
     problem its apertures and failed robots."""
     problems = [f.problem for f in frames]
     states = [f.state for f in frames]
-    hud, titles = hud_parts(frames, _legend_styles(world, problems))
+    statics = [f.statics for f in frames]
+    coloured = all(s is not None for s in statics)
+    hud, titles = hud_parts(frames, _legend_styles(world, problems, coloured))
     top = max(p.y_px + p.panel.height * p.scale / 2 for p in hud) + HUD_REFERENCE_HEIGHT / 2
     target, camera = frame_camera(np.array(_framed_cells(world, states), dtype=float), top / HUD_REFERENCE_HEIGHT)
-    parts = world_parts(world, site=False) + site_parts(problems) + robot_parts(states)
+    parts = world_parts(world, site=False) + site_parts(problems) + robot_parts(states, statics if coloured else None)
     return Scene(Path(world.path).name, len(frames) - 1, tuple(parts), tuple(hud), tuple(titles),
                  tuple(float(c) for c in target), tuple(float(c) for c in camera), SCENE_SIZE / max(world.size))
 
 
-def _material(style: Style) -> g.Material:
+def _material(style: Style, vertex_colours: bool = False) -> g.Material:
     translucent = style.opacity < 1
-    return g.MeshPhongMaterial(color=style.hex, opacity=style.opacity, transparent=translucent,
-                               depthWrite=not translucent, flatShading=True, shininess=20)
+    return g.MeshPhongMaterial(color=0xFFFFFF if vertex_colours else style.hex, opacity=style.opacity,
+                               transparent=translucent, depthWrite=not translucent, flatShading=True, shininess=20,
+                               vertexColors=vertex_colours)
 
 
 def _keys(frames: tuple[int, int], steps: int) -> list[tuple[int, bool]]:
@@ -373,8 +432,8 @@ def draw(vis: meshcat.Visualizer, scene: Scene) -> None:
             points = part.segments.reshape(-1, 3).T.astype(np.float32)
             vis[part.path].set_object(g.LineSegments(g.PointsGeometry(points), g.LineBasicMaterial(color=part.style.hex)))
         elif part.mesh is not None and len(part.mesh.faces):
-            geometry = g.TriangularMeshGeometry(part.mesh.vertices, part.mesh.faces)
-            vis[part.path].set_object(geometry, _material(part.style))
+            geometry = g.TriangularMeshGeometry(part.mesh.vertices, part.mesh.faces, color=part.colours)
+            vis[part.path].set_object(geometry, _material(part.style, part.colours is not None))
     vis[CAMERA].set_property("fov", FOV)
     vis[CAMERA].set_property("position", camera_position(scene))
     for part in scene.hud:
