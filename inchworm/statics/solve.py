@@ -16,14 +16,17 @@ from scipy.sparse.linalg import splu
 
 from inchworm.model.geometry import Cell
 from inchworm.dsl.physics import Physics
+from inchworm.errors import ExitCode, InchwormError
 from inchworm.statics.frame import StaticModel
 
 CAPACITIES = ("moment", "torsion", "shear", "tension")
 MAX_CONTACT_ROUNDS = 60
 
 
-class StaticsError(Exception):
-    """The frame is a mechanism: some part of it is held by nothing."""
+class StaticsError(InchwormError):
+    """The frame is a mechanism: some part of it is held by nothing (a powered structure never is: a bug, exit 70)."""
+
+    exit_code = ExitCode.INTERNAL
 
 
 def local_stiffness(physics: Physics, scale: float = 1.0) -> np.ndarray:
