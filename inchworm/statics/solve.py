@@ -3,7 +3,10 @@
 Beams are Euler-Bernoulli 3D frame elements (OpenSees' ``elasticBeamColumn``), all one
 pitch long and of one square section, so six element matrices serve every model: body or
 joint, along x, y or z. A contact is held in all six directions while the ground pushes
-on it and released when it would pull (the active-set iteration below).
+on it and released when it would pull (the active-set iteration below). Every beam holds
+all six relative motions of its ends, so the frame is a mechanism exactly when some part of
+it is joined to no held node; otherwise its stiffness is positive definite and is factored
+without pivoting, in a symmetric fill-reducing order.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse import coo_matrix, csc_matrix, csr_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from inchworm.model.geometry import Cell
@@ -71,16 +75,18 @@ class Stiffness:
     physics: Physics
     matrix: csr_matrix = field(init=False)
     groups: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(init=False)  # pairs, T, k, is_joint
+    rows: list[np.ndarray] = field(init=False)  # each group's indices into model.bodies or model.joints
     factors: dict[frozenset[int], tuple[np.ndarray, object]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.groups = []
+        self.groups, self.rows = [], []
         body, joint = local_stiffness(self.physics), local_stiffness(self.physics, self.physics.joint_stiffness)
         rows, cols, data = [], [], []
         for pairs, local, is_joint in ((self.model.bodies, body, False), (self.model.joints, joint, True)):
             axes = _axes(self.model, pairs)
             for axis in range(3):
-                chosen = pairs[axes == axis]
+                rows_of_axis = np.flatnonzero(axes == axis)
+                chosen = pairs[rows_of_axis]
                 if not len(chosen):
                     continue
                 t = transformation(axis)
@@ -90,6 +96,7 @@ class Stiffness:
                 cols.append(np.tile(dofs, (1, 12)).ravel())
                 data.append(np.tile(world.ravel(), len(chosen)))
                 self.groups.append((chosen, t, local, np.full(len(chosen), is_joint)))
+                self.rows.append(rows_of_axis)
         size = 6 * self.model.size
         join = (lambda parts: np.concatenate(parts)) if rows else (lambda parts: np.zeros(0))
         self.matrix = coo_matrix((join(data), (join(rows).astype(np.int64), join(cols).astype(np.int64))),
@@ -99,14 +106,29 @@ class Stiffness:
         """The free degrees of freedom when the nodes ``held`` are fixed, and the LU factors of their block."""
         key = frozenset(np.flatnonzero(held).tolist())
         if key not in self.factors:
+            _check_held(self.model, held)
             free = np.flatnonzero(~np.repeat(held, 6))
             block = csc_matrix(self.matrix[free][:, free])
             try:
-                lu = splu(block) if len(free) else None
+                lu = splu(block, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                          options={"SymmetricMode": True}) if len(free) else None
             except RuntimeError as error:  # "Factor is exactly singular"
                 raise StaticsError(f"the frame is a mechanism ({error})") from None
             self.factors[key] = (free, lu)
         return self.factors[key]
+
+
+def _check_held(model: StaticModel, held: np.ndarray) -> None:
+    """Raise ``StaticsError`` naming a robot of a part of the frame that no held node holds."""
+    pairs = np.vstack([model.bodies, model.joints])
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(model.size, model.size))
+    _, labels = connected_components(graph, directed=False)
+    loose = np.setdiff1d(labels, labels[held])
+    if len(loose):
+        node = int(np.flatnonzero(labels == loose[0])[0])
+        robot = model.owners[node] or "a rail"
+        raise StaticsError(f"the frame is a mechanism: robot {robot} (at {model.points[node]}) and what it is joined "
+                           f"to are held by no rail and rest on nothing")
 
 
 @dataclass(frozen=True)
@@ -177,13 +199,11 @@ def _joint_forces(model: StaticModel, physics: Physics, stiffness: Stiffness, di
                   released: tuple[Cell, ...]) -> Analysis:
     count = len(model.joints)
     forces = np.zeros((count, 12))
-    position = {tuple(pair): i for i, pair in enumerate(model.joints.tolist())}
-    for pairs, t, local, is_joint in stiffness.groups:
+    for (pairs, t, local, is_joint), rows in zip(stiffness.groups, stiffness.rows):
         if not is_joint[0]:
             continue
         ends = np.hstack([displacement[pairs[:, 0]], displacement[pairs[:, 1]]])
-        rows = [position[tuple(pair)] for pair in pairs.tolist()]
-        forces[rows] = ends @ t.T @ local.T
+        forces[rows] = ends @ (local @ t).T
     tension = forces[:, 6]
     shear = np.hypot(forces[:, 1], forces[:, 2])
     torsion = np.abs(forces[:, 9])
