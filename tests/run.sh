@@ -1,15 +1,20 @@
 #!/usr/bin/env bash
-# The test command: installs what the tests need (Debian's chromium, the package with its
-# test extras in a virtual environment) and runs the whole suite. Used by .ci/run.
+# The test command: installs what the tests need (Debian's chromium, and libblas3 and liblapack3
+# for OpenSeesPy's wheel; the package with its test extras in a virtual environment) and runs
+# the whole suite. Used by .ci/run.
 # Extra arguments go to pytest: `bash tests/run.sh -m "not slow"` is the quick tier.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if ! command -v chromium >/dev/null 2>&1; then
+MISSING=()
+command -v chromium >/dev/null 2>&1 || MISSING+=(chromium)
+ldconfig -p | grep 'libblas\.so\.3 ' >/dev/null || MISSING+=(libblas3)
+ldconfig -p | grep 'liblapack\.so\.3 ' >/dev/null || MISSING+=(liblapack3)
+if [ "${#MISSING[@]}" -gt 0 ]; then
   SUDO=""
   [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${MISSING[@]}" >/dev/null
 fi
 
 VENV="${INCHWORM_TEST_VENV:-.venv-test}"
