@@ -67,7 +67,7 @@ def skeleton_of(problem: Problem, structure: tuple[Robot, ...], physics: Physics
     fixed[len(structure) * 4:] = True
     resting = np.array([not fixed[i] and _ground_below(problem, c) for i, c in enumerate(points)], dtype=bool)
     bodies = [_ordered(index[a], index[b], a, b) for r in structure for a, b in zip(r.cells, r.cells[1:])]
-    joints = _joints(points, owners, index, fixed)
+    joints = _joints(points, owners, fixed)
     loads = np.zeros((count, 3))
     for robot in structure:
         for share, cell in zip(BODY_SHARES, robot.cells):
@@ -96,18 +96,32 @@ def _pairs(pairs: list[tuple[int, int]]) -> np.ndarray:
     return np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
-def _joints(points: list[Cell], owners: list[str], index: dict[Cell, int], fixed: np.ndarray) -> list[tuple[int, int]]:
-    found: list[tuple[int, int]] = []
-    for i, cell in enumerate(points):
-        if fixed[i]:
-            continue
-        for other in neighbours(cell):
-            j = index.get(other)
-            if j is None or owners[j] == owners[i] and owners[i] != "":
-                continue
-            if fixed[j] or i < j:
-                found.append(_ordered(i, j, cell, other))
-    return found
+def _joints(points: list[Cell], owners: list[str], fixed: np.ndarray) -> list[tuple[int, int]]:
+    """Face-adjacent nodes of two bodies, by node and then by direction (+x, -x, +y, -y, +z, -z)."""
+    if not points:
+        return []
+    cells = np.array(points, dtype=np.int64)
+    low = cells.min(axis=0) - 1
+    span = cells.max(axis=0) - low + 2
+    codes = ((cells[:, 0] - low[0]) * span[1] + cells[:, 1] - low[1]) * span[2] + cells[:, 2] - low[2]
+    order = np.argsort(codes)
+    names = {name: k for k, name in enumerate(dict.fromkeys(owners))}
+    owner = np.array([-1 if name == "" else names[name] for name in owners], dtype=np.int64)
+    found_i, found_j, found_d = [], [], []
+    for d, step in enumerate(np.array(n, dtype=np.int64) for n in neighbours((0, 0, 0))):
+        wanted = codes + (step[0] * span[1] + step[1]) * span[2] + step[2]
+        place = np.minimum(np.searchsorted(codes[order], wanted), len(order) - 1)
+        j = order[place]
+        i = np.arange(len(points))
+        keep = (codes[j] == wanted) & ~fixed & ((owner[j] != owner) | (owner == -1)) & (fixed[j] | (i < j))
+        found_i.append(i[keep])
+        found_j.append(j[keep])
+        found_d.append(np.full(int(keep.sum()), d))
+    i, j, d = (np.concatenate(parts) for parts in (found_i, found_j, found_d))
+    rank = np.lexsort((d, i))
+    i, j = i[rank], j[rank]
+    up = cells[j].sum(axis=1) > cells[i].sum(axis=1)
+    return list(zip(np.where(up, i, j).tolist(), np.where(up, j, i).tolist()))
 
 
 def _carry(problem: Problem, robot: Robot, weight: float, index: dict[Cell, int], loads: np.ndarray) -> None:
