@@ -77,7 +77,7 @@ def solve_opensees(model: StaticModel, physics: Physics, held: np.ndarray, syste
     ops.pattern("Plain", 1, 1)
     for node, load in enumerate(model.loads, start=1):
         if load.any():
-            ops.load(node, *(float(f) for f in load), 0.0, 0.0, 0.0)
+            ops.load(node, *(float(f) for f in load))
     ops.constraints("Plain")
     ops.numberer("RCM")
     ops.system(system)

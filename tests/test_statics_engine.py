@@ -86,6 +86,31 @@ def test_cantilever_moments_are_the_weights_times_their_levers(count):
     assert_agrees(model, ours)
 
 
+def test_a_rider_beside_the_beam_twists_and_bends_it_by_its_offset():
+    """A transit robot lying beside the tip robot, one pitch off the beam's axis in y.
+
+    Its weight F = 1.5 W (transit_factor) at its centre, x = 13.5 pitches, y = 1: the root joint
+    (x = 3.5) gains F (13.5 - 3.5) pitch of bending and F pitch of torsion, and F of shear.
+    """
+    problem = site("""
+        grid: [20, 3, 4]
+        robots: 0
+        apertures: [{at: [0, 0, 2], axis: x}]
+        goal: {reach: [18, 0, 2]}
+    """)
+    beam = structure([((4, 0, 1), 0), ((8, 0, 1), 0), ((12, 0, 1), 0)])
+    rider = Robot("t1", Pose((12, 1, 1), 0).cells(), False)
+    model = static_model(problem, State(beam.robots + (rider,), ()), PHYSICS)
+    ours = analyse(model, PHYSICS)
+    weight, pitch, load = PHYSICS.weight, PHYSICS.pitch, PHYSICS.transit_factor * PHYSICS.weight
+    root = joint_at(model, (3, 0, 1), (4, 0, 1))
+    own = sum(weight * (2 + 4 * i) * pitch for i in range(3))
+    assert ours.moment[root] == pytest.approx(own + load * 10 * pitch, rel=1e-9)
+    assert ours.torsion[root] == pytest.approx(load * pitch, rel=1e-9)
+    assert ours.shear[root] == pytest.approx(3 * weight + load, rel=1e-9)
+    assert_agrees(model, ours)
+
+
 def test_clamped_beam_between_two_rails_matches_the_closed_form():
     """One robot between two rails, x = 4..7 pitches, both rails' ends (x = 3 and 8) clamped: a fixed-fixed beam.
 

@@ -23,7 +23,7 @@ BODY_SHARES = (1 / 6, 1 / 3, 1 / 3, 1 / 6)  # a uniform robot's weight lumped on
 
 @dataclass(frozen=True)
 class StaticModel:
-    """Nodes (lattice points), beams as node pairs, supports and nodal loads in N (z up)."""
+    """Nodes (lattice points), beams as node pairs, supports and nodal loads (forces in N, z up, then moments in N·m)."""
 
     points: tuple[Cell, ...]
     owners: tuple[str, ...]  # the robot each node belongs to; "" for a rail
@@ -68,7 +68,7 @@ def skeleton_of(problem: Problem, structure: tuple[Robot, ...], physics: Physics
     resting = np.array([not fixed[i] and _ground_below(problem, c) for i, c in enumerate(points)], dtype=bool)
     bodies = [_ordered(index[a], index[b], a, b) for r in structure for a, b in zip(r.cells, r.cells[1:])]
     joints = _joints(points, owners, fixed)
-    loads = np.zeros((count, 3))
+    loads = np.zeros((count, 6))
     for robot in structure:
         for share, cell in zip(BODY_SHARES, robot.cells):
             loads[index[cell], 2] -= share * physics.weight
@@ -84,7 +84,7 @@ def with_riders(problem: Problem, skeleton: StaticModel, state: State, physics: 
     index = {cell: i for i, cell in enumerate(skeleton.points)}
     loads = skeleton.loads.copy()
     for robot, factor in riders:
-        _carry(problem, robot, factor * physics.weight, index, loads)
+        _carry(problem, robot, factor * physics.weight, physics.pitch, index, loads)
     return replace(skeleton, loads=loads)
 
 
@@ -124,11 +124,20 @@ def _joints(points: list[Cell], owners: list[str], fixed: np.ndarray) -> list[tu
     return list(zip(np.where(up, i, j).tolist(), np.where(up, j, i).tolist()))
 
 
-def _carry(problem: Problem, robot: Robot, weight: float, index: dict[Cell, int], loads: np.ndarray) -> None:
-    """A rider's weight, shared equally by the connectors it lies on or beside and the ground below it."""
+def _carry(problem: Problem, robot: Robot, weight: float, pitch: float, index: dict[Cell, int],
+           loads: np.ndarray) -> None:
+    """A rider's weight, shared equally by the connectors it lies on or beside and the ground below it.
+
+    Each share moves to its connector with the moment of its offset from the rider's centre, so
+    that a robot climbing beside a column bends it as its weight, one pitch off the axis, does.
+    """
     own = set(robot.cells)
-    carriers = sorted({index[n] for c in robot.cells for n in neighbours(c) if n in index and n not in own})
+    carriers = sorted({n for c in robot.cells for n in neighbours(c) if n in index and n not in own})
     ground = sum(1 for c in robot.cells if _ground_below(problem, c))
     share = weight / max(1, len(carriers) + ground)
-    for node in carriers:
+    centre = np.mean(np.array(robot.cells, dtype=float), axis=0)
+    for cell in carriers:
+        node, offset = index[cell], (centre - np.array(cell, dtype=float)) * pitch
         loads[node, 2] -= share
+        loads[node, 3] -= offset[1] * share
+        loads[node, 4] += offset[0] * share

@@ -169,10 +169,9 @@ class Analysis:
 def analyse(model: StaticModel, physics: Physics, stiffness: Stiffness | None = None) -> Analysis:
     """Displacements, joint forces and utilisations of ``model`` under its loads."""
     stiffness = stiffness if stiffness is not None else Stiffness(model, physics)
-    loads = np.zeros((model.size, 6))
-    loads[:, :3] = model.loads
+    loads = model.loads
     held = model.fixed | model.resting
-    tolerance = 1e-9 * max(physics.weight, float(np.abs(model.loads).max(initial=0.0)))
+    tolerance = 1e-9 * max(physics.weight, float(np.abs(loads[:, :3]).max(initial=0.0)))
     for _ in range(MAX_CONTACT_ROUNDS):
         displacement = _displacement(stiffness, held, loads)
         pulled = model.resting & held & (_reactions(stiffness, displacement, loads)[:, 2] < -tolerance)
