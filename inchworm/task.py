@@ -18,11 +18,12 @@ from typing import TYPE_CHECKING
 
 from inchworm.compiler.task import CompiledTask, compile_task
 from inchworm.dsl.packs import DEFAULT_PACKS
-from inchworm.errors import PlanRejected
+from inchworm.errors import NoPlanError, PlanRejected
 from inchworm.model.state import State, Step
 from inchworm.planner import find_plan
 from inchworm.planner.base import DEFAULT_PLANNER, PlanOptions
 from inchworm.simulator import Replay, replay
+from inchworm.statics.check import StaticsReport, check_states
 
 if TYPE_CHECKING:
     from inchworm.compiler.reach import ReachMap
@@ -73,6 +74,16 @@ class Task(CompiledTask):
         """Replay a plan in the simulator; ``.ok`` tells whether it is valid, ``.reason`` why not."""
         return replay(self.problem, self.steps(plan))
 
+    def statics(self, plan: PlanLike) -> StaticsReport:
+        """Every state of a valid plan analysed as a frame (``self.physics``); ``.ok`` when all are within capacity.
+
+        Raises PlanRejected when the simulator refuses the plan."""
+        steps = self.steps(plan)
+        checked = replay(self.problem, steps)
+        if not checked.ok:
+            raise PlanRejected(checked, [s.label for s in steps], "the plan")
+        return check_states(self.problem, checked.states, self.physics)
+
     def schedule(self, plan: PlanLike, name: str = "the plan") -> Schedule:
         """The plan in parallel time steps, checked (docs/schedules.md); raises PlanRejected for an invalid plan."""
         from inchworm.simulator.schedule import schedule_plan
@@ -88,8 +99,11 @@ class Task(CompiledTask):
 
     def plan(self, planner: str = DEFAULT_PLANNER, search: str = "lama", via: str = "fdr",
              time_limit: float | None = None, memory_limit: int | None = None,
-             options: PlanOptions | None = None, **more) -> PlanResult:
+             options: PlanOptions | None = None, statics: bool = False, **more) -> PlanResult:
         """Find a plan and replay it in the simulator; raises NoPlanError, LimitError or PlanRejected.
+
+        ``statics``: every state the plan passes through within the frame's capacity (``self.physics``),
+        checked again after the replay; a plan that breaks is "no plan within capacity" (NoPlanError).
 
         The keywords are ``PlanOptions``' fields (``fd_alias``, ``fd_search``, ``progress``...),
         range-checked as the command line checks them (InputError); ``time_limit`` is wall-clock
@@ -97,7 +111,7 @@ class Task(CompiledTask):
         """
         if options is None:
             options = PlanOptions(planner=planner, search=search, via=via, time_limit=time_limit,
-                                  memory_limit=memory_limit, **more)
+                                  memory_limit=memory_limit, statics=statics, **more)
         start = time.monotonic()
         if options.started is None:
             options = replace(options, started=start)
@@ -105,6 +119,12 @@ class Task(CompiledTask):
         checked = replay(self.problem, list(found.steps))
         if not checked.ok:
             raise PlanRejected(checked, [s.label for s in found.steps], f"the {found.planner} planner's plan")
+        if options.statics:
+            report = check_states(self.problem, checked.states, self.physics, stop_at_failure=True)
+            if not report.ok:
+                name = "Fast Downward" if found.planner == "fd" else f"the {found.planner} planner"
+                raise NoPlanError(f"no plan within capacity: {name}'s plan of {len(found.steps)} steps is over "
+                                  f"capacity at {report.reason()}", proof=False)
         return PlanResult(tuple(found.steps), checked.states, time.monotonic() - start, found.planner, found.detail)
 
     def timed_steps(self, plan: PlanLike, at: int) -> tuple[list[Step], int]:

@@ -42,7 +42,8 @@ PLANNERS: dict[str, Planner] = {"auto": _auto, "assembly": _assembly, "fd": _fd}
 def find_plan(task: CompiledTask, options: PlanOptions, precheck: bool = True) -> Found:
     """Run the planner the options name; raises NoPlanError, LimitError or PlannerError.
 
-    ``precheck``: first the relaxation's proof of an unreachable goal (``refuse_unreachable``)."""
+    ``precheck``: first the relaxation's proof of an unreachable goal (``refuse_unreachable``). With
+    ``options.statics`` a goal of robot poses that cannot stand under its own weight is refused first."""
     planner = PLANNERS.get(options.planner)
     if planner is None:
         known = ", ".join(sorted(PLANNERS))
@@ -50,6 +51,12 @@ def find_plan(task: CompiledTask, options: PlanOptions, precheck: bool = True) -
     configuration(options.search, options.fd_alias, options.fd_search)  # a bad one is refused whoever plans
     if precheck:
         refuse_unreachable(task, options)
+    if options.statics:
+        from inchworm.planner.capacity import goal_overload
+
+        reason = goal_overload(task)
+        if reason is not None:
+            raise NoPlanError(reason)
     return planner(task, options)
 
 

@@ -38,6 +38,7 @@ class PlanOptions:
     started: float | None = None  # time.monotonic() when the command began: the time limit counts from it
     pipeline: bool = True  # the assembly planner re-times its deliveries for a short parallel schedule
     improve: bool = True  # the assembly planner searches on for a shorter plan after its first
+    statics: bool = False  # every state of the plan within the frame's capacity (docs/assembly.md, "Statics")
 
     def __post_init__(self) -> None:
         for reason in (seconds_problem(self.time_limit), megabytes_problem(self.memory_limit)):

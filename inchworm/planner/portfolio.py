@@ -98,6 +98,12 @@ def _plan_in_child(name: str, task: CompiledTask, options: PlanOptions) -> Answe
         raise
     except Exception as error:  # a bug in one planner must not stop the other: reported like one
         return Failure("error", f"internal error: {type(error).__name__}: {error}")
+    if options.statics and name == "fd":  # Fast Downward knows nothing of statics: only plans that stand count
+        from inchworm.planner.capacity import breaks
+
+        reason = breaks(task, found.steps, NAMES[name])
+        if reason is not None:
+            return Failure("no plan", reason)
     return Answer(tuple(s.label for s in found.steps), found.detail)
 
 

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from inchworm.compiler.naming import name_steps
 from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.planner.assembly.capacity import Capacity, stands
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import pipelined
@@ -36,19 +37,21 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     deadline = None if left is None else start + left
     problem = task.problem
     moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
+    capacity = Capacity.of(problem, task.physics) if options.statics else None
     progress = Progress(options.progress)
     progress.show("assembly planner", "reading the goal")
     try:
         outcome = search(problem, moves, goals_of(problem, moves), deadline,
                          (lambda detail: progress.show("assembly planner", detail)) if options.progress else None,
-                         options.improve)
+                         options.improve, capacity)
         actions, timing = outcome.actions, ""
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
             budget = min(PIPELINE_SECONDS, PIPELINE_SHARE * (time.monotonic() - start) + PIPELINE_MIN_SECONDS)
             until = time.monotonic() + budget
             piped = pipelined(problem, moves, actions, until if deadline is None else min(deadline, until))
-            actions = piped.actions
+            if capacity is None or stands(problem, task.physics, piped.actions):  # the new order, too
+                actions = piped.actions
             timing = f"; makespan {piped.makespan}" + (", no delivery order shorter" if piped.optimal else "")
     finally:
         progress.done()

@@ -14,7 +14,7 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from inchworm.errors import LimitError, NoPlanError
@@ -22,6 +22,7 @@ from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.builds import Build, Options, evaluated, root_build, successors
+from inchworm.planner.assembly.capacity import Capacity
 from inchworm.planner.assembly.goals import Goals
 from inchworm.planner.assembly.transit import Moves
 from inchworm.model.state import State, goal_reached
@@ -107,10 +108,11 @@ Estimate = Callable[[Build], float]
 
 def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estimate: Estimate,
                reached: Callable[[Build], bool], clock: Clock, budget: int | None = None,
-               bound: int | None = None, chained: bool = True) -> Build | None:
+               bound: int | None = None, chained: bool = True, capacity: Capacity | None = None) -> Build | None:
     """Greedy best-first from ``start`` until a build ``reached`` accepts; None when exhausted or over ``budget``.
     With a ``bound``, builds of that many steps or more are left out; ``chained`` says whether ``estimate``
-    reads the scaffold chain (it costs every placement of each build evaluated).
+    reads the scaffold chain (it costs every placement of each build evaluated); with a ``capacity``, builds
+    whose delivery overloads the frame are dropped when taken from the queue.
 
     Children are queued under an estimate of their heuristic; a build's transit paths are
     computed exactly when it is first taken from the queue, and it goes back when the exact
@@ -128,6 +130,8 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
         if exact:
             options = Options.of(problem, moves, build)
         else:
+            if capacity is not None and not _stands(capacity, build, estimate, h, frontier, tie):
+                continue
             build, options = evaluated(problem, moves, goals, build, chained)
             value = estimate(build)
             if value > h + 1e-9:
@@ -139,10 +143,8 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             return None
         if not build.can_deliver(problem):
             continue
-        children = [c for c in successors(problem, moves, goals, build, options)
-                    if c.inserted + max(0, robots_needed(goals, c.missing) - len(c.waiting)) <= problem.robots
-                    and (bound is None or c.steps < bound)]
-        done = [c for c in children if reached(c)]
+        children = _children(problem, goals, successors(problem, moves, goals, build, options), bound)
+        done = [c for c in children if reached(c) and (capacity is None or capacity.holds(c))]
         if done:
             return min(done, key=lambda c: c.steps)
         for child in children:
@@ -151,6 +153,32 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             seen[child.key] = child.steps
             heapq.heappush(frontier, (estimate(child), child.steps, next(tie), child, False))
     return None
+
+
+def _stands(capacity: Capacity, build: Build, estimate: Estimate, h: float, frontier: list, tie: Iterator[int]
+            ) -> bool:
+    """True when ``build`` is within capacity and its strain, now known, keeps it where it was queued (else it
+    is queued again, before its paths are computed)."""
+    if not capacity.holds(build):
+        return False
+    value = estimate(build)
+    if value > h + 1e-9:
+        heapq.heappush(frontier, (value, build.steps, next(tie), build, False))
+        return False
+    return True
+
+
+def _children(problem: Problem, goals: Goals, children: list[Build], bound: int | None) -> list[Build]:
+    """The children that leave enough robots for the goal and (with a ``bound``) have fewer steps."""
+    return [c for c in children if c.inserted + max(0, robots_needed(goals, c.missing) - len(c.waiting))
+            <= problem.robots and (bound is None or c.steps < bound)]
+
+
+def strained(estimate: Estimate, capacity: Capacity | None) -> Estimate:
+    """``estimate`` plus the strain of the build's structure, with a ``capacity`` (supported orders first)."""
+    if capacity is None:
+        return estimate
+    return lambda build: estimate(build) + capacity.strain(build)
 
 
 def focused(goals: Goals, group: int) -> Estimate:
@@ -166,7 +194,7 @@ def focused(goals: Goals, group: int) -> Estimate:
 
 
 def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock: Clock,
-               bottom_up: bool) -> Build | None:
+               bottom_up: bool, capacity: Capacity | None = None) -> Build | None:
     """Goal groups one after another, each by a short focused search, backtracking when one cannot be.
 
     The next group is the lowest (when ``bottom_up``: structures stand on what is below
@@ -176,7 +204,7 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
     rail to the next cube), so it is first tried, briefly, at each earlier structure from
     the latest back: where it fits, the search jumps back there and places it first.
     """
-    serial = Serial(problem, moves, goals, clock, bottom_up)
+    serial = Serial(problem, moves, goals, clock, bottom_up, capacity)
     stack = [serial.level(root)]
     while stack:
         top = stack[-1]
@@ -216,6 +244,7 @@ class Serial:
     goals: Goals
     clock: Clock
     bottom_up: bool
+    capacity: Capacity | None = None
 
     def level(self, build: Build) -> Level:
         """``build`` with its exact distances, and the groups to try from it: the lowest first (when
@@ -228,8 +257,10 @@ class Serial:
     def place(self, build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
         """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``."""
         members = self.goals.groups[group].parts
-        return best_first(self.problem, self.moves, self.goals, build, focused(self.goals, group),
-                          lambda b: not any(i in b.missing for i in members), self.clock, budget, chained=False)
+        return best_first(self.problem, self.moves, self.goals, build,
+                          strained(focused(self.goals, group), self.capacity),
+                          lambda b: not any(i in b.missing for i in members), self.clock, budget, chained=False,
+                          capacity=self.capacity)
 
     def push(self, stack: list[Level], at: int, group: int, found: Build) -> None:
         """``found`` (``group`` placed from ``stack[at]``) on top of ``stack[at]``, the levels above it dropped."""
@@ -255,40 +286,55 @@ class Serial:
 
 
 def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
-           report: Callable[[str], None] | None = None, improve: bool = True) -> Outcome:
+           report: Callable[[str], None] | None = None, improve: bool = True,
+           capacity: Capacity | None = None) -> Outcome:
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
-    whole goal; then (``improve``) a search for a shorter plan. Raises NoPlanError when every build was
-    tried, LimitError at the deadline before any plan."""
+    whole goal; then (``improve``) a search for a shorter plan; with a ``capacity``, every state within it.
+    Raises NoPlanError when every build was tried, LimitError at the deadline before any plan."""
     clock = Clock(deadline, report, len(goals.parts), problem.robots + len(problem.transit))
     root = root_build(problem, goals)
     if _done(problem, root):
         return Outcome([], 0, 0)
     if not root.waiting and (not problem.open_apertures or not problem.robots):
         raise NoPlanError(f"assembly: no robot can move, so the goal cannot be reached: {_idle(problem)}")
+    if capacity is not None and not capacity.holds(root):
+        raise NoPlanError(f"assembly: the site as it stands is over capacity: {capacity.standing(root)}")
     found = None
     if len(goals.groups) > 1:
-        found = serialized(problem, moves, goals, root, clock, True) or \
-            serialized(problem, moves, goals, root, clock, False)
+        found = serialized(problem, moves, goals, root, clock, True, capacity) or \
+            serialized(problem, moves, goals, root, clock, False, capacity)
     if found is None:
-        found = best_first(problem, moves, goals, root, lambda b: heuristic(goals, b),
-                           lambda b: not b.missing and _done(problem, b), clock)
+        found = best_first(problem, moves, goals, root, strained(lambda b: heuristic(goals, b), capacity),
+                           lambda b: not b.missing and _done(problem, b), clock, capacity=capacity)
     if found is None:
-        raise NoPlanError(f"assembly: no plan that delivers one robot at a time{_from_site(problem)} "
-                          f"({clock.explored} structures explored); try --planner fd", proof=False)
+        raise NoPlanError(_exhausted(problem, clock, capacity), proof=False)
     if improve:
-        found = shorter(problem, moves, goals, root, found, clock) or found
+        found = shorter(problem, moves, goals, root, found, clock, capacity) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
 
 
-def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Build, clock: Clock) -> Build | None:
+def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Build, clock: Clock,
+            capacity: Capacity | None = None) -> Build | None:
     """A second search that counts plan steps too, bounded by the plan found and by a share of the
     expansions the first took; None when it finds nothing shorter in that effort or before the deadline."""
-    estimate = lambda b: heuristic(goals, b) + b.steps / STEPS_PER_ROBOT  # noqa: E731
+    estimate = strained(lambda b: heuristic(goals, b) + b.steps / STEPS_PER_ROBOT, capacity)
     try:
         return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and _done(problem, b),
-                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // SHORTER_SHARE), bound=found.steps)
+                          clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // SHORTER_SHARE), bound=found.steps,
+                          capacity=capacity)
     except LimitError:
         return None
+
+
+def _exhausted(problem: Problem, clock: Clock, capacity: Capacity | None) -> str:
+    """The line of a search that tried every build: within capacity, and why deliveries were refused."""
+    if capacity is None or not capacity.refused:
+        return (f"assembly: no plan that delivers one robot at a time{_from_site(problem)} "
+                f"({clock.explored} structures explored); try --planner fd")
+    refused = f"{capacity.refused} {'delivery' if capacity.refused == 1 else 'deliveries'}"
+    return (f"assembly: no plan within capacity that delivers one robot at a time{_from_site(problem)} "
+            f"({clock.explored} structures explored, {refused} refused as over capacity; the first, "
+            f"{capacity.first})")
 
 
 def _idle(problem: Problem) -> str:
