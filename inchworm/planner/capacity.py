@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 from inchworm.model.state import Robot, State, Step, cell_text, initial_state
 from inchworm.simulator import replay
 from inchworm.statics.check import Analyser, StaticsReport, check_states, worst_joint
+from inchworm.statics.solve import StaticsError
 
 if TYPE_CHECKING:
     from inchworm.compiler.task import CompiledTask
@@ -28,7 +29,10 @@ def goal_overload(task: CompiledTask) -> str | None:
     taken = {r.pose for r in site}
     goal = tuple(Robot(f"goal{n}", pose.cells(), True)
                  for n, pose in enumerate(problem.goal.poses, 1) if pose not in taken)
-    analysis = Analyser(problem, task.physics).analyse(State(site + goal, ()))
+    try:
+        analysis = Analyser(problem, task.physics).analyse(State(site + goal, ()))
+    except StaticsError:  # the goal's robots alone are held by nothing: only scaffold can carry them
+        return None
     overload = worst_joint(analysis)
     if analysis.peak <= 1.0 or overload is None:
         return None

@@ -23,7 +23,7 @@ from inchworm.statics.check import Analyser, Overload, check_states, worst_joint
 from inchworm.statics.solve import StaticsError
 
 CAPACITY = 1.0  # the largest utilisation a joint may reach
-STRAIN_WEIGHT = 2.0  # robots a structure at capacity is worth in the heuristic (it prefers supported orders)...
+STRAIN_WEIGHT = 8.0  # robots a structure at capacity is worth in the heuristic (it prefers supported orders)...
 STRAIN_FROM = 0.5  # ...counted from this utilisation up (below it, the search is the one without statics)
 KEEP = 48  # structures whose stiffness and factorisations are kept (a build's children ride its structure)
 MOVER = "mover"
