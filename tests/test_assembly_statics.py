@@ -92,7 +92,7 @@ def test_a_search_exhausted_within_capacity_says_why(tmp_path):
     task = load(tmp_path, FLOATING_BEAM)
     assert goal_overload(task) is None  # the beam alone is held by nothing: only scaffold could carry it
     with pytest.raises(NoPlanError, match=r"no plan within capacity .* refused as over capacity; the first, "
-                                          r"delivery \d+: connector \("):
+                                          r"delivery \d+: (riding at .*: )?connector \("):
         plan_assembly(task, PlanOptions(planner="assembly", statics=True, time_limit=60))
 
 

@@ -160,3 +160,21 @@ def test_a_written_site_keeps_the_problems_physics(tmp_path):
     loaded = inchworm.load(again)
     assert (loaded.physics.moment_capacity, loaded.physics.transit_factor) == (75.5, 0)
     assert textwrap.dedent(site_text(loaded.problem)) == again.read_text()
+
+
+@pytest.mark.slow
+def test_plan_statics_answers_with_a_plan_that_stands_or_a_reason(tmp_path, cli):
+    problem = tmp_path / "ride.yaml"
+    problem.write_text(CANTILEVER)
+    refused = cli("plan", problem, "--planner", "assembly", "--statics", "-o", tmp_path / "out", "-q")
+    assert refused.returncode == ExitCode.NO_PLAN, refused.stdout + refused.stderr
+    line, = refused.stderr.strip().splitlines()
+    assert line.startswith("assembly: no plan within capacity") and "of its moment capacity" in line
+    assert not (tmp_path / "out" / "plan.txt").exists()
+    strong = tmp_path / "strong.yaml"
+    strong.write_text(CANTILEVER + "physics: {moment_capacity: 100}\n")
+    done = cli("plan", strong, "--planner", "assembly", "--statics", "-o", tmp_path / "out", "-q")
+    assert done.returncode == 0, done.stderr
+    assert "within capacity at every step" in done.stdout
+    checked = cli("validate", strong, tmp_path / "out" / "plan.txt", "--statics")
+    assert checked.returncode == 0 and "statics: peak utilisation" in checked.stdout

@@ -16,15 +16,12 @@ from inchworm.cli.schedule import cmd_schedule, key_value_lines
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
 from inchworm import limits
-from inchworm.cli.options import limit_setting, megabytes, output_dir, seconds
+from inchworm.cli.options import UsageError, limit_setting, load_task, megabytes, output_dir, seconds
+from inchworm.cli.views import cmd_action_view, cmd_reach, cmd_view
 from inchworm.errors import ExitCode, InchwormError, InputError, PlanRejected, Position, Terminated, one_line
 from inchworm.files import remove_stale_scratch, write_atomic
 from inchworm.planner import DEFAULT_PLANNER, PLANNERS, SEARCHES
 from inchworm.task import Task, load
-
-
-def load_task(args: argparse.Namespace) -> Task:
-    return load(args.problem, tuple(args.actions), args.variant)
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
@@ -38,11 +35,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     written = list(task.write_pddl(outdir))
     options = PlanOptions(planner=args.planner, search=args.search, via=args.via, time_limit=args.time_limit,
                           memory_limit=args.memory_limit, workdir=outdir, fd_alias=args.fd_alias,
-                          fd_search=args.fd_search, started=started,
+                          fd_search=args.fd_search, started=started, statics=args.statics,
                           progress=sys.stderr.isatty() and not args.quiet)
     result = task.plan(options=options)
     plan_file = write_atomic(outdir / "plan.txt", result.text())
-    print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator")
+    print(f"plan: {result.length} steps, found by {result.detail}, accepted by the simulator"
+          + (", within capacity at every step" if args.statics else ""))
     written += [outdir / "output.sas"] if (outdir / "output.sas").exists() else []  # Fast Downward read our FDR
     written += [plan_file]
     if args.schedule:
@@ -144,12 +142,6 @@ def cmd_draw(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
-def cmd_action_view(args: argparse.Namespace) -> int:
-    from inchworm.viewer.action_command import view_action
-
-    return view_action(tuple(args.actions), args.name, args.html, args.png, args.frame, args.no_serve)
-
-
 def cmd_check(args: argparse.Namespace) -> int:
     from inchworm.authoring.command import check_command
 
@@ -160,36 +152,6 @@ def cmd_test(args: argparse.Namespace) -> int:
     from inchworm.authoring.command import test_command
 
     return test_command(args.packs, args.problem, args.plans, args.seed, args.full_validator)
-
-
-def cmd_view(args: argparse.Namespace) -> int:
-    if Path(args.problem).is_dir():
-        return _view_repair(args)
-    from inchworm.viewer.command import view
-
-    return view(load_task(args), args.plan, args.html, args.mesh, args.png, args.no_serve, args.statics)
-
-
-def _view_repair(args: argparse.Namespace) -> int:
-    """``view DIR``: the repair ``inchworm repair`` wrote there; its repair.json names the problem, plans and packs."""
-    from inchworm.viewer.repair import view_repair
-
-    given = [option for option, value in (("--plan", args.plan), ("--mesh", args.mesh),
-                                          ("--actions", tuple(args.actions) != DEFAULT_PACKS),
-                                          ("--variant", args.variant != "caco")) if value]
-    if given:
-        raise UsageError(f"inchworm view: error: {given[0]} does not go with a repair directory: its repair.json "
-                         "names the problem, the plans, the packs and the variant")
-    if args.statics:
-        raise UsageError("inchworm view: error: --statics does not go with a repair directory: view its site.yaml "
-                         "and plan.txt with --statics instead")
-    return view_repair(args.problem, args.html, args.png, args.no_serve)
-
-
-def cmd_reach(args: argparse.Namespace) -> int:
-    from inchworm.viewer.reach_scene import reach_command
-
-    return reach_command(args.problem, args.actions, args.variant, args.compare, args.html, args.png, args.no_serve)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -211,12 +173,6 @@ def _add_common(parser: argparse.ArgumentParser, variant: bool = True, actions: 
 def _add_limit(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--limit", type=limit_setting, action="append", default=[], metavar="NAME=VALUE",
                         help="raise or lower one of the input limits (docs/cli.md), e.g. grid_cells=8000000")
-
-
-class UsageError(InchwormError):
-    """A bad command line: ``inchworm COMMAND: error: message`` on one line."""
-
-    exit_code = ExitCode.BAD_INPUT
 
 
 class _Parser(argparse.ArgumentParser):
@@ -248,6 +204,8 @@ def _add_plan(commands) -> None:
     plan.add_argument("-o", "--output", type=output_dir, default="inchworm-out", metavar="OUTDIR")
     plan.add_argument("--schedule", action="store_true",
                       help="also write OUTDIR/schedule.json: the plan in parallel time steps (docs/schedules.md)")
+    plan.add_argument("--statics", action="store_true",
+                      help="every step within the connectors' capacities (docs/assembly.md, Statics); exit 1 if none")
     plan.set_defaults(run=cmd_plan)
 
 

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
 
 from inchworm import limits
-from inchworm.errors import InputError, quote
+from inchworm.errors import ExitCode, InchwormError, InputError, quote
 from inchworm.files import output_problem
 from inchworm.planner.base import MAX_MEGABYTES, MAX_SECONDS, MIN_MEGABYTES
+
+if TYPE_CHECKING:
+    from inchworm.task import Task
 
 
 def seconds(text: str) -> float:
@@ -52,3 +56,16 @@ def output_dir(text: str) -> str:
     if problem:
         raise argparse.ArgumentTypeError(f"cannot write to {quote(text)}: {problem}")
     return text
+
+
+def load_task(args: argparse.Namespace) -> Task:
+    """The task the command line names: its problem, packs and variant."""
+    from inchworm.task import load
+
+    return load(args.problem, tuple(args.actions), args.variant)
+
+
+class UsageError(InchwormError):
+    """A bad command line: ``inchworm COMMAND: error: message`` on one line."""
+
+    exit_code = ExitCode.BAD_INPUT
