@@ -135,9 +135,9 @@ def test_scene_colours_each_connector_and_keeps_transit_blue(replayed, monkeypat
     assert "structure robot" not in legend and "transit robot" in legend
     panels = [p for p in scene.hud if "/statics/" in p.path]
     assert [p.frames for p in panels] == [(k, k) for k in range(15)]
-    assert panels[14].panel.text == ("connector utilisation", "peak 157% · over capacity",
+    assert panels[14].panel.text == ("connector utilisation", "peak 157 % · over capacity",
                                      f"worst: {report.worst[14].text()}")
-    assert panels[0].panel.text[1] == "peak 88%"
+    assert panels[0].panel.text[1] == "peak 88 %"
 
 
 def _nearest_exact(rgb) -> int:

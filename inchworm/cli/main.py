@@ -11,17 +11,31 @@ import threading
 import time
 from pathlib import Path
 
+from inchworm import limits
 from inchworm.authoring.command import plan_count
+from inchworm.cli.options import (
+    UsageError,
+    limit_setting,
+    load_task,
+    megabytes,
+    output_dir,
+    seconds,
+)
 from inchworm.cli.schedule import cmd_schedule, key_value_lines
+from inchworm.cli.views import cmd_action_view, cmd_reach, cmd_view
 from inchworm.compiler.variants import VARIANTS, lifted_actions
 from inchworm.dsl.packs import DEFAULT_PACKS, load_actions
-from inchworm import limits
-from inchworm.cli.options import UsageError, limit_setting, load_task, megabytes, output_dir, seconds
-from inchworm.cli.views import cmd_action_view, cmd_reach, cmd_view
-from inchworm.errors import ExitCode, InchwormError, InputError, PlanRejected, Position, Terminated, one_line
+from inchworm.errors import (
+    ExitCode,
+    InchwormError,
+    InputError,
+    PlanRejected,
+    Position,
+    Terminated,
+    one_line,
+)
 from inchworm.files import remove_stale_scratch, write_atomic
 from inchworm.planner import DEFAULT_PLANNER, PLANNERS, SEARCHES
-from inchworm.task import Task, load
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from inchworm.model.state import Robot, State, Step, cell_text, initial_state
+from inchworm.model.state import Robot, State, Step, initial_state
 from inchworm.simulator import replay
 from inchworm.statics.check import Analyser, StaticsReport, check_states, worst_joint
 from inchworm.statics.solve import StaticsError
@@ -37,10 +37,8 @@ def goal_overload(task: CompiledTask) -> str | None:
     if analysis.peak <= 1.0 or overload is None:
         return None
     pose = next((r.pose for r in goal if overload.connector in r.cells), None)
-    robot = f"of the goal robot at {pose}" if pose is not None else "of the site's structure"
-    return (f"no plan within capacity: the goal structure alone is over capacity under its own weight: connector "
-            f"{cell_text(overload.connector)} {robot} at {overload.utilisation:.0%} of its {overload.capacity} "
-            f"capacity (the joint with {cell_text(overload.other)})")
+    owner = f"of the goal robot at {pose}" if pose is not None else "of the site's structure"
+    return f"no plan within capacity: the goal structure alone is over capacity under its own weight: {overload.text(owner)}"
 
 
 def plan_statics(task: CompiledTask, steps: Sequence[Step]) -> StaticsReport | None:

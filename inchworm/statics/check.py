@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from inchworm.model.geometry import Cell
 from inchworm.dsl.physics import Physics
+from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
 from inchworm.model.state import State, cell_text
 from inchworm.statics.frame import skeleton_of, with_riders
@@ -60,9 +60,14 @@ class Overload:
     utilisation: float
     capacity: str
 
-    def text(self) -> str:
-        return (f"connector {cell_text(self.connector)} of robot {self.robot} at {self.utilisation * 100:.0f} % of its "
-                f"{self.capacity} capacity (the joint with {cell_text(self.other)})")
+    def text(self, owner: str | None = None) -> str:
+        """``connector (x,y,z) of robot R at 143 % of its moment capacity (the joint with (x,y,z))``.
+
+        ``owner`` says whose connector it is instead of the robot's name ("" leaves it out).
+        """
+        owner = f"of robot {self.robot}" if owner is None else owner
+        return (f"connector {cell_text(self.connector)} {owner + ' ' if owner else ''}at {self.utilisation * 100:.0f} % "
+                f"of its {self.capacity} capacity (the joint with {cell_text(self.other)})")
 
 
 def worst_joint(analysis: Analysis) -> Overload | None:

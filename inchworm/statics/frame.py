@@ -13,8 +13,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from inchworm.model.geometry import Cell, neighbours
 from inchworm.dsl.physics import Physics
+from inchworm.model.geometry import Cell, neighbours
 from inchworm.model.problem import Problem
 from inchworm.model.state import Robot, State
 

@@ -18,9 +18,9 @@ from scipy.sparse import coo_matrix, csc_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
-from inchworm.model.geometry import Cell
 from inchworm.dsl.physics import Physics
 from inchworm.errors import ExitCode, InchwormError
+from inchworm.model.geometry import Cell
 from inchworm.statics.frame import StaticModel
 
 CAPACITIES = ("moment", "torsion", "shear", "tension")

@@ -90,7 +90,7 @@ def utilisation_panel(peak: float, lines: Sequence[str], size: int = FONT_SIZE -
     ``lines`` under it."""
     font = _font(size)
     caption = "connector utilisation"
-    verdict = f"peak {peak:.0%}" + (" · over capacity" if peak > 1.0 else "")
+    verdict = f"peak {peak * 100:.0f} %" + (" · over capacity" if peak > 1.0 else "")
     left = PAD + int(font.getlength(caption)) + 2 * PAD
     top_row = left + SCALE_WIDTH + 2 * PAD + int(font.getlength(verdict)) + PAD
     line_height = size + ROW_GAP
@@ -109,7 +109,7 @@ def utilisation_panel(peak: float, lines: Sequence[str], size: int = FONT_SIZE -
     for tick in palette.UTILISATION_TICKS:
         x = left + round(tick / top * (SCALE_WIDTH - 1))
         draw.line((x, scale_top + size, x, ticks_y + 3), fill=TEXT_RGB, width=2)
-        text = f"{tick:.0%}"
+        text = f"{tick * 100:.0f} %"
         draw.text((x - font.getlength(text) / 2, ticks_y + 6), text, font=font, fill=TEXT_RGB)
     x = left + round(min(max(peak, 0.0), top) / top * (SCALE_WIDTH - 1))
     draw.polygon([(x - MARK, scale_top - MARK - 1), (x + MARK, scale_top - MARK - 1), (x, scale_top + 2)],

@@ -16,10 +16,10 @@ from inchworm.dsl.physics import Physics
 from inchworm.model.geometry import Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
-from inchworm.model.state import Robot, State, Step, cell_text
+from inchworm.model.state import Robot, State, Step
 from inchworm.planner.assembly.builds import Build, Key
 from inchworm.simulator import replay
-from inchworm.statics.check import Analyser, Overload, check_states, worst_joint
+from inchworm.statics.check import Analyser, check_states, worst_joint
 from inchworm.statics.solve import StaticsError
 
 CAPACITY = 1.0  # the largest utilisation a joint may reach
@@ -27,12 +27,6 @@ STRAIN_WEIGHT = 8.0  # robots a structure at capacity is worth in the heuristic 
 STRAIN_FROM = 0.5  # ...counted from this utilisation up (below it, the search is the one without statics)
 KEEP = 48  # structures whose stiffness and factorisations are kept (a build's children ride its structure)
 MOVER = "mover"
-
-
-def overload_text(overload: Overload) -> str:
-    """The overload without the robot's name (the search's names are not the plan's)."""
-    return (f"connector {cell_text(overload.connector)} at {overload.utilisation:.0%} of its {overload.capacity} "
-            f"capacity (the joint with {cell_text(overload.other)})")
 
 
 @dataclass
@@ -61,7 +55,7 @@ class Capacity:
         if analysis.peak <= CAPACITY:
             return None
         overload = worst_joint(analysis)
-        return overload_text(overload) if overload else f"over capacity ({analysis.peak:.0%})"
+        return overload.text(owner="") if overload else f"over capacity ({analysis.peak * 100:.0f} %)"
 
     def standing(self, build: Build) -> str | None:
         """Why the structure of ``build`` as it stands (its riders included) is over capacity, or None."""
