@@ -28,4 +28,5 @@ if [ "$(cat "$STAMP" 2>/dev/null)" != "$WANTED" ]; then
   "$VENV/bin/python" -m pip install -q -e ".[test]"
   echo "$WANTED" > "$STAMP"
 fi
-exec "$VENV/bin/python" -m pytest -q "$@"
+# One pytest worker per core (pytest-xdist): CI's two cores halve the suite's time. `-n 0` runs it in one process.
+exec "$VENV/bin/python" -m pytest -q -n auto "$@"
