@@ -1,7 +1,7 @@
 """A static model of inchworm.statics built and solved in OpenSeesPy: the reference the engine's tests and benchmark compare with.
 
 The same nodes (lattice points times the pitch), the same supports (rails, and the contacts
-held in all six directions), ``elasticBeamColumn`` elements with a ``Linear`` transformation
+pinned: translations held), ``elasticBeamColumn`` elements with a ``Linear`` transformation
 whose local axes are those of ``inchworm.statics.solve.rotation``, the same nodal loads, and a
 linear static analysis.
 """
@@ -49,14 +49,16 @@ def held_nodes(model: StaticModel, released: tuple = ()) -> np.ndarray:
 
 
 def solve_opensees(model: StaticModel, physics: Physics, held: np.ndarray, system: str = "UmfPack") -> OpenSeesResult:
-    """The linear static solution of ``model`` with the nodes ``held`` fixed in all six directions."""
+    """The linear static solution of ``model``: its rails fixed, the other nodes ``held`` pinned (translations)."""
     started = time.perf_counter()
     ops.wipe()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
     for tag, point in enumerate(model.points, start=1):
         ops.node(tag, *(physics.pitch * float(c) for c in point))
-        if held[tag - 1]:
+        if model.fixed[tag - 1]:
             ops.fix(tag, 1, 1, 1, 1, 1, 1)
+        elif held[tag - 1]:
+            ops.fix(tag, 1, 1, 1, 0, 0, 0)
     for axis in range(3):
         ops.geomTransf("Linear", axis + 1, *(float(c) for c in rotation(axis)[2]))
     section = (physics.area, physics.torsion_constant, physics.inertia, physics.inertia)

@@ -26,7 +26,7 @@ apertures:
   - {at: [0, 0, 1], axis: x}
 goal:
   reach: [6, 3, 5]
-physics: {moment_capacity: 0.5}
+physics: {moment_capacity: 2}
 """
 FLOATING_BEAM = """\
 grid: [9, 4, 7]
@@ -36,7 +36,7 @@ apertures:
 goal:
   robots:
     - {at: [4, 0, 5], axis: y}
-physics: {moment_capacity: 0.5}
+physics: {moment_capacity: 2}
 """
 
 

@@ -220,29 +220,33 @@ def test_random_powered_structures_agree_with_opensees(seed):
 
 
 def test_a_contact_the_ground_would_pull_is_released_and_the_rest_agree_with_opensees():
-    """Two posts on the floor (x = 4 and 9) carry a beam that overhangs post 9 by three robots.
+    """A beam from the rail, a post on the floor at its tip, a robot overhanging from the post's top.
 
-    The overhang levers the beam about post 9's top and lifts post 4: with both feet held the
-    ground would pull post 4's foot down, so that contact is released; post 9's stays pressed.
+    Under their own weight the post's foot is pressed; pull the overhang up by 20 robots' weight
+    and the ground would have to pull the foot down, so that contact is released and the rail
+    carries it all. Either way, our final supports give OpenSees' answer.
     """
     problem = site("""
-        grid: [24, 3, 6]
+        grid: [16, 3, 6]
         robots: 0
-        apertures: [{at: [0, 2, 1], axis: x}]
-        goal: {reach: [23, 0, 2]}
+        apertures: [{at: [0, 0, 2], axis: x}]
+        goal: {reach: [15, 0, 2]}
     """)
-    state = structure([((4, 0, 0), 2), ((5, 0, 3), 0), ((9, 0, 0), 2)] + [((10 + 4 * i, 0, 3), 0) for i in range(3)])
-    model = static_model(problem, state, PHYSICS)
-    feet = node_at(model, (4, 0, 0)), node_at(model, (9, 0, 0))
-    assert np.flatnonzero(model.resting).tolist() == sorted(feet)
-    all_held = solve_opensees(model, PHYSICS, model.fixed | model.resting)
-    assert all_held.reactions[feet[0], 2] < -PHYSICS.weight < 0 < all_held.reactions[feet[1], 2]
-    ours = analyse(model, PHYSICS)
-    assert ours.released == ((4, 0, 0),)
-    assert ours.displacement[feet[0], 2] > 0
-    final = solve_opensees(model, PHYSICS, held_nodes(model, ours.released))
-    assert final.reactions[feet[1], 2] == pytest.approx(6 * PHYSICS.weight, rel=1e-9)  # all six robots
-    assert_agrees(model, ours)
+    state = structure([((4, 0, 1), 0), ((8, 0, 0), 2), ((9, 0, 3), 0)])
+    analyser = Analyser(problem, PHYSICS)
+    resting = analyser.analyse(state)
+    model = resting.model
+    foot = node_at(model, (8, 0, 0))
+    assert np.flatnonzero(model.resting).tolist() == [foot]
+    assert resting.released == ()
+    assert_agrees(model, resting)
+    pulled = analyser.analyse(state, {(12, 0, 3): -20 * PHYSICS.weight})
+    assert pulled.released == ((8, 0, 0),)
+    assert pulled.displacement[foot, 2] > 0
+    loaded = pulled.model
+    everything = solve_opensees(loaded, PHYSICS, loaded.fixed | loaded.resting)
+    assert everything.reactions[foot, 2] < 0  # held, the ground would pull
+    assert_agrees(loaded, pulled)
 
 
 def test_a_floating_robot_is_a_mechanism():
@@ -261,7 +265,7 @@ def test_a_floating_robot_is_a_mechanism():
 
 
 def test_a_robot_lifted_off_the_floor_is_a_mechanism():
-    """A robot lying on the floor, joined to nothing, pulled up harder than it weighs: every contact lets go."""
+    """A robot lying on the floor joined to nothing: its pins do not hold its roll, nor anything once pulled up."""
     problem = site("""
         grid: [12, 6, 5]
         robots: 0
@@ -270,7 +274,8 @@ def test_a_robot_lifted_off_the_floor_is_a_mechanism():
     """)
     state = structure([((4, 0, 0), 0), ((4, 3, 0), 0)])
     analyser = Analyser(problem, PHYSICS)
-    assert analyser.analyse(state).released == ()
-    with pytest.raises(StaticsError, match="mechanism: robot s2") as raised:
+    with pytest.raises(StaticsError, match="mechanism"):
+        analyser.analyse(state)
+    with pytest.raises(StaticsError, match="mechanism") as raised:
         analyser.analyse(state, {(5, 3, 0): -10 * PHYSICS.weight, (6, 3, 0): -10 * PHYSICS.weight})
     assert raised.value.__cause__ is None

@@ -2,11 +2,13 @@
 
 Beams are Euler-Bernoulli 3D frame elements (OpenSees' ``elasticBeamColumn``), all one
 pitch long and of one square section, so six element matrices serve every model: body or
-joint, along x, y or z. A contact is held in all six directions while the ground pushes
-on it and released when it would pull (the active-set iteration below). Every beam holds
-all six relative motions of its ends, so the frame is a mechanism exactly when some part of
-it is joined to no held node; otherwise its stiffness is positive definite and is factored
-without pivoting, in a symmetric fill-reducing order.
+joint, along x, y or z. Rails are fixed. A contact is pinned while the ground pushes on it:
+it holds the node's three translations (friction keeps it from sliding) and no moment, so
+what would tip over must be held by its joints; it is released when it would pull (the
+active-set iteration below). Every beam holds all six relative motions of its ends, and
+every robot of a powered structure is joined to a rail, so its stiffness is positive
+definite and is factored without pivoting, in a symmetric fill-reducing order. A part
+joined to no rail and resting on nothing is refused as a mechanism before that.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from inchworm.model.geometry import Cell
 from inchworm.statics.frame import StaticModel
 
 CAPACITIES = ("moment", "torsion", "shear", "tension")
+TRANSLATIONS = np.array([True, True, True, False, False, False])  # what a contact holds: a face pressed flat, no moment
 MAX_CONTACT_ROUNDS = 60
 
 
@@ -105,12 +108,13 @@ class Stiffness:
         self.matrix = coo_matrix((join(data), (join(rows).astype(np.int64), join(cols).astype(np.int64))),
                                  shape=(size, size)).tocsr()
 
-    def factor(self, held: np.ndarray) -> tuple[np.ndarray, object]:
-        """The free degrees of freedom when the nodes ``held`` are fixed, and the LU factors of their block."""
-        key = frozenset(np.flatnonzero(held).tolist())
+    def factor(self, contacts: np.ndarray) -> tuple[np.ndarray, object]:
+        """The free degrees of freedom when the rails are fixed and ``contacts`` pinned, and the LU of their block."""
+        key = frozenset(np.flatnonzero(contacts).tolist())
         if key not in self.factors:
-            _check_held(self.model, held)
-            free = np.flatnonzero(~np.repeat(held, 6))
+            _check_held(self.model, self.model.fixed | contacts)
+            held = np.repeat(self.model.fixed, 6) | (np.repeat(contacts, 6) & np.tile(TRANSLATIONS, self.model.size))
+            free = np.flatnonzero(~held)
             block = csc_matrix(self.matrix[free][:, free])
             try:
                 lu = splu(block, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
@@ -170,21 +174,21 @@ def analyse(model: StaticModel, physics: Physics, stiffness: Stiffness | None = 
     """Displacements, joint forces and utilisations of ``model`` under its loads."""
     stiffness = stiffness if stiffness is not None else Stiffness(model, physics)
     loads = model.loads
-    held = model.fixed | model.resting
+    pressed = model.resting.copy()  # the contacts the ground pushes on: all at first
     tolerance = 1e-9 * max(physics.weight, float(np.abs(loads[:, :3]).max(initial=0.0)))
     for _ in range(MAX_CONTACT_ROUNDS):
-        displacement = _displacement(stiffness, held, loads)
-        pulled = model.resting & held & (_reactions(stiffness, displacement, loads)[:, 2] < -tolerance)
-        pressed = model.resting & ~held & (displacement[:, 2] < -1e-12)
-        if not pulled.any() and not pressed.any():
+        displacement = _displacement(stiffness, pressed, loads)
+        pulled = pressed & (_reactions(stiffness, displacement, loads)[:, 2] < -tolerance)
+        sunk = model.resting & ~pressed & (displacement[:, 2] < -1e-12)
+        if not pulled.any() and not sunk.any():
             break
-        held = (held & ~pulled) | pressed
-    released = tuple(model.points[i] for i in np.flatnonzero(model.resting & ~held))
+        pressed = (pressed & ~pulled) | sunk
+    released = tuple(model.points[i] for i in np.flatnonzero(model.resting & ~pressed))
     return _joint_forces(model, physics, stiffness, displacement, released)
 
 
-def _displacement(stiffness: Stiffness, held: np.ndarray, loads: np.ndarray) -> np.ndarray:
-    free, lu = stiffness.factor(held)
+def _displacement(stiffness: Stiffness, contacts: np.ndarray, loads: np.ndarray) -> np.ndarray:
+    free, lu = stiffness.factor(contacts)
     full = np.zeros(loads.size)
     if lu is not None:
         full[free] = lu.solve(loads.ravel()[free])
