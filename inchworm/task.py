@@ -117,7 +117,7 @@ class Task(CompiledTask):
         checked = replay(self.problem, list(found.steps))
         if not checked.ok:
             raise PlanRejected(checked, [s.label for s in found.steps], f"the {found.planner} planner's plan")
-        if options.statics:
+        if options.statics and not found.statics_checked:
             report = check_states(self.problem, checked.states, self.physics, stop_at_failure=True)
             if not report.ok:
                 name = "Fast Downward" if found.planner == "fd" else f"the {found.planner} planner"

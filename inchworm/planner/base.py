@@ -87,6 +87,7 @@ class Found:
     steps: tuple[Step, ...]
     planner: str
     detail: str = ""
+    statics_checked: bool = False  # check_states has passed every state of exactly these steps
 
 
 Planner = Callable[["CompiledTask", PlanOptions], Found]

@@ -67,6 +67,7 @@ class Answer:
 
     labels: tuple[str, ...]
     detail: str
+    statics_checked: bool = False  # see Found
 
 
 @dataclass
@@ -104,7 +105,8 @@ def _plan_in_child(name: str, task: CompiledTask, options: PlanOptions) -> Answe
         reason = breaks(task, found.steps, NAMES[name])
         if reason is not None:
             return Failure("no plan", reason)
-    return Answer(tuple(s.label for s in found.steps), found.detail)
+        found = replace(found, statics_checked=True)
+    return Answer(tuple(s.label for s in found.steps), found.detail, found.statics_checked)
 
 
 def usable_cores() -> int:
@@ -238,7 +240,8 @@ def _answer(task: CompiledTask, runs: list[Run], mode: str) -> Found:
     other = next(r for r in runs if r is not best)
     steps = tuple(task.reader().step(label, Position(f"<{best.name} plan>", n, 1))
                   for n, label in enumerate(best.plan.labels, 1))
-    return Found(steps, best.name, f"{best.plan.detail} (auto, {mode}; {_other(other, len(steps))})")
+    return Found(steps, best.name, f"{best.plan.detail} (auto, {mode}; {_other(other, len(steps))})",
+                 best.plan.statics_checked)
 
 
 def _other(run: Run, taken: int) -> str:

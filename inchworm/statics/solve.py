@@ -14,6 +14,7 @@ joined to no rail and resting on nothing is refused as a mechanism before that.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.sparse import coo_matrix, csc_matrix, csr_matrix
@@ -34,6 +35,16 @@ class StaticsError(InchwormError):
     """The frame is a mechanism: some part of it is held by nothing (a powered structure never is: a bug, exit 70)."""
 
     exit_code = ExitCode.INTERNAL
+
+
+@lru_cache(maxsize=64)
+def element_matrices(physics: Physics, scale: float, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A beam along +axis: its local stiffness, its transformation, and its stiffness in world axes (read-only)."""
+    local, t = local_stiffness(physics, scale), transformation(axis)
+    world = t.T @ local @ t
+    for matrix in (local, t, world):
+        matrix.setflags(write=False)
+    return local, t, world
 
 
 def local_stiffness(physics: Physics, scale: float = 1.0) -> np.ndarray:
@@ -82,21 +93,22 @@ class Stiffness:
     matrix: csr_matrix = field(init=False)
     groups: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(init=False)  # pairs, T, k, is_joint
     rows: list[np.ndarray] = field(init=False)  # each group's indices into model.bodies or model.joints
+    entries: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False)  # the matrix as (row, col, value)
+    parts: np.ndarray = field(init=False)  # each node's connected part of the frame
     factors: dict[frozenset[int], tuple[np.ndarray, object]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.groups, self.rows = [], []
-        body, joint = local_stiffness(self.physics), local_stiffness(self.physics, self.physics.joint_stiffness)
         rows, cols, data = [], [], []
-        for pairs, local, is_joint in ((self.model.bodies, body, False), (self.model.joints, joint, True)):
+        for pairs, scale, is_joint in ((self.model.bodies, 1.0, False),
+                                       (self.model.joints, self.physics.joint_stiffness, True)):
             axes = _axes(self.model, pairs)
             for axis in range(3):
                 rows_of_axis = np.flatnonzero(axes == axis)
                 chosen = pairs[rows_of_axis]
                 if not len(chosen):
                     continue
-                t = transformation(axis)
-                world = t.T @ local @ t
+                local, t, world = element_matrices(self.physics, scale, axis)
                 dofs = np.hstack([6 * chosen[:, :1] + np.arange(6), 6 * chosen[:, 1:] + np.arange(6)])
                 rows.append(np.repeat(dofs, 12, axis=1).ravel())
                 cols.append(np.tile(dofs, (1, 12)).ravel())
@@ -107,15 +119,20 @@ class Stiffness:
         join = (lambda parts: np.concatenate(parts)) if rows else (lambda parts: np.zeros(0))
         self.matrix = coo_matrix((join(data), (join(rows).astype(np.int64), join(cols).astype(np.int64))),
                                  shape=(size, size)).tocsr()
+        entries = self.matrix.tocoo()
+        self.entries = (entries.row, entries.col, entries.data)
+        pairs = np.vstack([self.model.bodies, self.model.joints])
+        graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(self.model.size,) * 2)
+        self.parts = connected_components(graph, directed=False)[1]
 
     def factor(self, contacts: np.ndarray) -> tuple[np.ndarray, object]:
         """The free degrees of freedom when the rails are fixed and ``contacts`` pinned, and the LU of their block."""
         key = frozenset(np.flatnonzero(contacts).tolist())
         if key not in self.factors:
-            _check_held(self.model, self.model.fixed | contacts)
+            _check_held(self.model, self.parts, self.model.fixed | contacts)
             held = np.repeat(self.model.fixed, 6) | (np.repeat(contacts, 6) & np.tile(TRANSLATIONS, self.model.size))
             free = np.flatnonzero(~held)
-            block = csc_matrix(self.matrix[free][:, free])
+            block = self.block(~held, len(free))
             try:
                 lu = splu(block, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                           options={"SymmetricMode": True}) if len(free) else None
@@ -124,12 +141,16 @@ class Stiffness:
             self.factors[key] = (free, lu)
         return self.factors[key]
 
+    def block(self, free: np.ndarray, count: int) -> csc_matrix:
+        """The stiffness between the degrees of freedom marked ``free`` (``count`` of them)."""
+        rows, cols, data = self.entries
+        keep = free[rows] & free[cols]
+        index = np.cumsum(free) - 1
+        return csc_matrix((data[keep], (index[rows[keep]], index[cols[keep]])), shape=(count, count))
 
-def _check_held(model: StaticModel, held: np.ndarray) -> None:
-    """Raise ``StaticsError`` naming a robot of a part of the frame that no held node holds."""
-    pairs = np.vstack([model.bodies, model.joints])
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(model.size, model.size))
-    _, labels = connected_components(graph, directed=False)
+
+def _check_held(model: StaticModel, labels: np.ndarray, held: np.ndarray) -> None:
+    """Raise ``StaticsError`` naming a robot of a part of the frame (``labels``: each node's) that no held node holds."""
     loose = np.setdiff1d(labels, labels[held])
     if len(loose):
         node = int(np.flatnonzero(labels == loose[0])[0])

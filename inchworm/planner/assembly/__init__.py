@@ -44,19 +44,22 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
         outcome = search(problem, moves, goals_of(problem, moves), deadline,
                          (lambda detail: progress.show("assembly planner", detail)) if options.progress else None,
                          options.improve, capacity)
-        actions, timing = outcome.actions, ""
+        actions, timing, checked = outcome.actions, "", False
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
             budget = min(PIPELINE_SECONDS, PIPELINE_SHARE * (time.monotonic() - start) + PIPELINE_MIN_SECONDS)
             until = time.monotonic() + budget
             piped = pipelined(problem, moves, actions, until if deadline is None else min(deadline, until))
-            if capacity is None or stands(problem, task.physics, piped.actions):  # the new order, too
+            checked = capacity is not None and stands(problem, task.physics, piped.actions)  # the new order, too
+            if capacity is None or checked:
                 actions = piped.actions
-            timing = f"; makespan {piped.makespan}" + (", no delivery order shorter" if piped.optimal else "")
+                timing = f"; makespan {piped.makespan}" + (", no delivery order shorter" if piped.optimal else "")
+            else:
+                timing = "; its re-timed order would overload the frame, so the search's order is kept"
     finally:
         progress.done()
     steps = name_steps(task.actions, task.variant, problem, actions)
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",
                  f"the assembly planner in {seconds:.2f} s ({outcome.delivered} robots delivered, "
-                 f"{outcome.explored} structures explored{timing})")
+                 f"{outcome.explored} structures explored{timing})", statics_checked=checked)
