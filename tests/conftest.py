@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 import textwrap
@@ -16,6 +17,12 @@ from inchworm.model.problem import Problem, load_problem
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
+
+# pytest-xdist's workers ignore SIGINT, and an ignored signal stays ignored in every child
+# they start: the tests that press Ctrl-C on a command would find it deaf. Handled, it is
+# reset to the default in the children, as in a terminal.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
