@@ -8,6 +8,7 @@ can be coloured. Every function takes arrays of cells and returns one merged mes
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -16,6 +17,9 @@ import trimesh
 from inchworm.model.geometry import DIRECTIONS, ROBOT_LENGTH, Cell, Pose, add
 from inchworm.model.terrain import Surface
 from inchworm.viewer import palette
+
+VIEW_DIRECTION = (0.55, -1.0, 0.85)  # from the framed centre towards the camera, z up
+FOV = 50.0  # vertical field of view set on meshcat's camera (its default, 75, distorts a lot)
 
 CONNECTOR = 0.84  # edge of a connector cube; the gap between two cubes is 1 - CONNECTOR
 BRIDGE = 0.6  # cross-section of the bridge joining two connectors of one robot
@@ -216,3 +220,29 @@ def coloured_robots(structure: Sequence[Sequence[Cell]], transit: Sequence[Seque
     ]
     parts = [p for p in parts if len(p.faces)]
     return trimesh.util.concatenate(parts) if parts else empty()
+
+
+def frame_camera(cells: np.ndarray, hud_fraction: float,
+                 direction: Sequence[float] = VIEW_DIRECTION) -> tuple[np.ndarray, np.ndarray]:
+    """The target and camera offset that show every cell above the HUD band of the view.
+
+    The view ``direction`` points from the target towards the camera; the distance is the
+    smallest at which each corner of the cells' box projects inside the view (aspect 1.25 or
+    wider), and the target is lowered so the box sits in the part of the view the HUD leaves free.
+    """
+    low, high = cells.min(axis=0) - 0.5, cells.max(axis=0) + 0.5
+    centre = (low + high) / 2
+    back = np.array(direction, dtype=float) / np.linalg.norm(direction)
+    forward = -back
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    corners = box_corners(low, high) - centre
+    tan_v = math.tan(math.radians(FOV / 2))
+    tan_h = tan_v * 1.25
+    free = (1 - hud_fraction) * 0.92
+    depth = corners @ forward
+    distance = float(max(np.max(np.abs(corners @ right) / tan_h - depth),
+                         np.max(np.abs(corners @ up) / (tan_v * free) - depth), 1.0))
+    target = centre - up * hud_fraction * tan_v * distance
+    return target, back * distance

@@ -33,6 +33,7 @@ from inchworm.model.problem import Problem
 from inchworm.model.state import State, goal_reached
 from inchworm.viewer import meshes, palette
 from inchworm.viewer.hud import Panel, legend_panel, text_panel, utilisation_panel
+from inchworm.viewer.meshes import FOV, frame_camera
 from inchworm.viewer.palette import Style
 from inchworm.viewer.statics import StepStatics, robot_levels
 
@@ -41,8 +42,6 @@ ROOT = "/meshcat/inchworm"
 CAMERA = "/Cameras/default/rotated/<object>"
 HUD = CAMERA + "/inchworm_hud"
 SCENE_SIZE = 3.0  # the longest grid side, in meshcat units: the range meshcat's lights are made for
-VIEW_DIRECTION = (0.55, -1.0, 0.85)  # from the framed centre towards the camera, z up
-FOV = 50.0  # vertical field of view set on meshcat's camera (its default, 75, distorts a lot)
 HUD_DISTANCE = 0.05  # in front of the camera, nearer than any scene object (the near plane is 0.01)
 HUD_REFERENCE_HEIGHT = 800  # viewport pixels at which a panel pixel is one screen pixel
 HUD_MAX_WIDTH = 1000  # panels shrink to fit a viewport with aspect 1.25
@@ -336,32 +335,6 @@ def label_part(index: int, lines: Sequence[str], bottom: float, frames: tuple[in
     panel = text_panel(lines)
     scale = min(1.0, HUD_MAX_WIDTH / panel.width)
     return HudPart(f"{HUD}/labels/{index:04d}", panel, bottom + panel.height * scale / 2, scale, frames)
-
-
-def frame_camera(cells: np.ndarray, hud_fraction: float,
-                 direction: Sequence[float] = VIEW_DIRECTION) -> tuple[np.ndarray, np.ndarray]:
-    """The target and camera offset that show every cell above the HUD band of the view.
-
-    The view ``direction`` points from the target towards the camera; the distance is the
-    smallest at which each corner of the cells' box projects inside the view (aspect 1.25 or
-    wider), and the target is lowered so the box sits in the part of the view the HUD leaves free.
-    """
-    low, high = cells.min(axis=0) - 0.5, cells.max(axis=0) + 0.5
-    centre = (low + high) / 2
-    back = np.array(direction, dtype=float) / np.linalg.norm(direction)
-    forward = -back
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    corners = meshes.box_corners(low, high) - centre
-    tan_v = math.tan(math.radians(FOV / 2))
-    tan_h = tan_v * 1.25
-    free = (1 - hud_fraction) * 0.92
-    depth = corners @ forward
-    distance = float(max(np.max(np.abs(corners @ right) / tan_h - depth),
-                         np.max(np.abs(corners @ up) / (tan_v * free) - depth), 1.0))
-    target = centre - up * hud_fraction * tan_v * distance
-    return target, back * distance
 
 
 def build_scene(problem: Problem, states: Sequence[State], labels: Sequence[str], unit: str = "step",
