@@ -23,13 +23,13 @@ from inchworm.model.state import State, Step
 from inchworm.planner import find_plan
 from inchworm.planner.base import DEFAULT_PLANNER, PlanOptions
 from inchworm.simulator import Replay, replay
-from inchworm.statics.check import StaticsReport, check_states
 
 if TYPE_CHECKING:
     from inchworm.compiler.reach import ReachMap
     from inchworm.model.problem import Problem
     from inchworm.planner.repair import Repair
     from inchworm.simulator.schedule import Schedule
+    from inchworm.statics.check import StaticsReport
 
 
 @dataclass(frozen=True)
@@ -76,6 +76,10 @@ class Task(CompiledTask):
 
     def statics(self, plan: PlanLike, name: str = "the plan") -> StaticsReport:
         """The frame analysed at the start and after every step (docs/model.md, "Statics"); raises PlanRejected for an invalid plan."""
+        from inchworm.statics.check import (
+            check_states,  # scipy's sparse solvers, only when asked for
+        )
+
         steps = self.steps(plan)
         checked = replay(self.problem, steps)
         if not checked.ok:
@@ -118,6 +122,8 @@ class Task(CompiledTask):
         if not checked.ok:
             raise PlanRejected(checked, [s.label for s in found.steps], f"the {found.planner} planner's plan")
         if options.statics and not found.statics_checked:
+            from inchworm.statics.check import check_states
+
             report = check_states(self.problem, checked.states, self.physics, stop_at_failure=True)
             if not report.ok:
                 name = "Fast Downward" if found.planner == "fd" else f"the {found.planner} planner"

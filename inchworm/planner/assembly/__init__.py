@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING
 
 from inchworm.compiler.naming import name_steps
 from inchworm.model.grounding import build_schemas, canonical_schemas
-from inchworm.planner.assembly.capacity import Capacity, stands
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import pipelined
@@ -37,6 +36,8 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     deadline = None if left is None else start + left
     problem = task.problem
     moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
+    if options.statics:  # scipy's sparse solvers, only when asked for
+        from inchworm.planner.assembly.capacity import Capacity, stands
     capacity = Capacity.of(problem, task.physics) if options.statics else None
     progress = Progress(options.progress)
     progress.show("assembly planner", "reading the goal")

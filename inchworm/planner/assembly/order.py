@@ -16,16 +16,25 @@ import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from inchworm.errors import LimitError, NoPlanError
 from inchworm.model.geometry import ROBOT_LENGTH
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
-from inchworm.planner.assembly.builds import Build, Options, evaluated, root_build, successors
-from inchworm.planner.assembly.capacity import Capacity
+from inchworm.model.state import State, goal_reached
+from inchworm.planner.assembly.builds import (
+    Build,
+    Options,
+    evaluated,
+    root_build,
+    successors,
+)
 from inchworm.planner.assembly.goals import Goals
 from inchworm.planner.assembly.transit import Moves
-from inchworm.model.state import State, goal_reached
+
+if TYPE_CHECKING:
+    from inchworm.planner.assembly.capacity import Capacity
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
