@@ -28,5 +28,6 @@ if [ "$(cat "$STAMP" 2>/dev/null)" != "$WANTED" ]; then
   "$VENV/bin/python" -m pip install -q -e ".[test]"
   echo "$WANTED" > "$STAMP"
 fi
-# One pytest worker per core (pytest-xdist): CI's two cores halve the suite's time. `-n 0` runs it in one process.
-exec "$VENV/bin/python" -m pytest -q -n auto "$@"
+# One pytest worker per core (pytest-xdist), each test file on one worker (its tests may build on each other's
+# files and share module fixtures): CI's two cores halve the suite's time. `-n 0` runs it in one process.
+exec "$VENV/bin/python" -m pytest -q -n auto --dist loadfile "$@"
