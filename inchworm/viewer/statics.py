@@ -10,13 +10,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from inchworm.dsl.physics import Physics
 from inchworm.model.geometry import Cell
 from inchworm.model.problem import Problem
 from inchworm.model.state import State
-from inchworm.statics.check import Analyser, Overload, worst_joint
 from inchworm.viewer import palette
+
+if TYPE_CHECKING:
+    from inchworm.statics.check import Overload
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,8 @@ class StepStatics:
 
 def analyse_states(problem: Problem, states: Sequence[State], physics: Physics) -> tuple[StepStatics, ...]:
     """Every state analysed by one ``Analyser``, which keeps each structure's stiffness across the steps."""
+    from inchworm.statics.check import Analyser, worst_joint  # scipy's sparse solvers, only with --statics
+
     analyser = Analyser(problem, physics)
     found = []
     for state in states:
