@@ -55,24 +55,23 @@ def static_model(problem: Problem, state: State, physics: Physics) -> StaticMode
 
 def skeleton_of(problem: Problem, structure: tuple[Robot, ...], physics: Physics) -> StaticModel:
     """The frame of ``structure`` (the rails included) under its own weight."""
-    points: list[Cell] = [c for r in structure for c in r.cells]
-    owners = [r.name for r in structure for _ in r.cells]
-    index = {cell: i for i, cell in enumerate(points)}
-    for cell in sorted(problem.anchors):
-        index[cell] = len(points)
-        points.append(cell)
-        owners.append("")
-    count = len(points)
+    rails = sorted(problem.anchors)
+    points: list[Cell] = [c for r in structure for c in r.cells] + rails
+    owners = [r.name for r in structure for _ in r.cells] + [""] * len(rails)
+    count, placed = len(points), 4 * len(structure)
+    cells = np.array(points, dtype=np.int64).reshape(-1, 3)
     fixed = np.zeros(count, dtype=bool)
-    fixed[len(structure) * 4:] = True
-    resting = np.array([not fixed[i] and _ground_below(problem, c) for i, c in enumerate(points)], dtype=bool)
-    bodies = [_ordered(index[a], index[b], a, b) for r in structure for a, b in zip(r.cells, r.cells[1:])]
-    joints = _joints(points, owners, fixed)
+    fixed[placed:] = True
+    resting = ~fixed & (cells[:, 2] == 0)
+    if problem.terrain_obstacles:
+        resting |= ~fixed & np.array([(x, y, z - 1) in problem.terrain_obstacles for x, y, z in points], dtype=bool)
+    first = (4 * np.arange(len(structure))[:, None] + np.arange(3)).ravel()  # a robot's segments, node k to k + 1
+    up = cells[first + 1].sum(axis=1) > cells[first].sum(axis=1)
+    bodies = np.column_stack([np.where(up, first, first + 1), np.where(up, first + 1, first)])
     loads = np.zeros((count, 6))
-    for robot in structure:
-        for share, cell in zip(BODY_SHARES, robot.cells):
-            loads[index[cell], 2] -= share * physics.weight
-    return StaticModel(tuple(points), tuple(owners), fixed, resting, _pairs(bodies), _pairs(joints), loads)
+    loads[:placed, 2] = -np.tile(BODY_SHARES, len(structure)) * physics.weight
+    return StaticModel(tuple(points), tuple(owners), fixed, resting, bodies.reshape(-1, 2),
+                       _pairs(_joints(points, owners, fixed)), loads)
 
 
 def with_riders(problem: Problem, skeleton: StaticModel, state: State, physics: Physics) -> StaticModel:
@@ -86,10 +85,6 @@ def with_riders(problem: Problem, skeleton: StaticModel, state: State, physics: 
     for robot, factor in riders:
         _carry(problem, robot, factor * physics.weight, physics.pitch, index, loads)
     return replace(skeleton, loads=loads)
-
-
-def _ordered(i: int, j: int, a: Cell, b: Cell) -> tuple[int, int]:
-    return (i, j) if sum(b) > sum(a) else (j, i)
 
 
 def _pairs(pairs: list[tuple[int, int]]) -> np.ndarray:

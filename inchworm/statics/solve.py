@@ -93,7 +93,7 @@ class Stiffness:
     matrix: csr_matrix = field(init=False)
     groups: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(init=False)  # pairs, T, k, is_joint
     rows: list[np.ndarray] = field(init=False)  # each group's indices into model.bodies or model.joints
-    entries: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False)  # the matrix as (row, col, value)
+    entries: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False)  # (row, col, value), row by row
     parts: np.ndarray = field(init=False)  # each node's connected part of the frame
     factors: dict[frozenset[int], tuple[np.ndarray, object]] = field(default_factory=dict)
 
@@ -119,8 +119,8 @@ class Stiffness:
         join = (lambda parts: np.concatenate(parts)) if rows else (lambda parts: np.zeros(0))
         self.matrix = coo_matrix((join(data), (join(rows).astype(np.int64), join(cols).astype(np.int64))),
                                  shape=(size, size)).tocsr()
-        entries = self.matrix.tocoo()
-        self.entries = (entries.row, entries.col, entries.data)
+        self.matrix.sum_duplicates()  # canonical: each row's columns sorted, once each
+        self.entries = (np.repeat(np.arange(size), np.diff(self.matrix.indptr)), self.matrix.indices, self.matrix.data)
         pairs = np.vstack([self.model.bodies, self.model.joints])
         graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(self.model.size,) * 2)
         self.parts = connected_components(graph, directed=False)[1]
@@ -146,7 +146,8 @@ class Stiffness:
         rows, cols, data = self.entries
         keep = free[rows] & free[cols]
         index = np.cumsum(free) - 1
-        return csc_matrix((data[keep], (index[rows[keep]], index[cols[keep]])), shape=(count, count))
+        starts = np.concatenate([[0], np.cumsum(np.bincount(index[rows[keep]], minlength=count))])
+        return csc_matrix((data[keep], index[cols[keep]], starts), shape=(count, count))  # symmetric: rows are columns
 
 
 def _check_held(model: StaticModel, labels: np.ndarray, held: np.ndarray) -> None:
