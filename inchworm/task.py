@@ -128,7 +128,7 @@ class Task(CompiledTask):
             if not report.ok:
                 name = "Fast Downward" if found.planner == "fd" else f"the {found.planner} planner"
                 raise NoPlanError(f"no plan within capacity: {name}'s plan of {len(found.steps)} steps is over "
-                                  f"capacity at {report.reason()}", proof=False)
+                                  f"capacity at {report.reason([s.label for s in found.steps])}", proof=False)
         return PlanResult(tuple(found.steps), checked.states, time.monotonic() - start, found.planner, found.detail)
 
     def timed_steps(self, plan: PlanLike, at: int) -> tuple[list[Step], int]:

@@ -88,6 +88,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from inchworm.simulator.schedule_file import is_schedule_file
 
     task = load_task(args)
+    result = None  # a schedule's every interleaving is checked; its steps in time order are replayed for statics
     if is_schedule_file(args.plan):
         from inchworm.cli.schedule import validate_schedule_file
 
@@ -101,7 +102,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if args.statics:
         from inchworm.cli.statics import checked_statics, statics_line
 
-        print(statics_line(checked_statics(task, args.plan)[0]))
+        print(statics_line(checked_statics(task, args.plan, result)))
     return ExitCode.OK
 
 

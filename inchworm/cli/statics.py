@@ -5,7 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from inchworm.errors import ExitCode, InchwormError
-from inchworm.statics.check import StaticsReport, service_check
+from inchworm.dsl.physics import CAPACITY
+from inchworm.simulator import Replay
+from inchworm.statics.check import StaticsReport, check_states, service_check
 from inchworm.task import Task
 
 
@@ -24,22 +26,21 @@ def plan_steps(task: Task, plan: str | Path) -> list:
     return task.steps(Path(plan))
 
 
-def checked_statics(task: Task, plan: str | Path) -> tuple[StaticsReport, list]:
-    """The statics of a plan, raising OverCapacity at its first overloaded state or under the service load."""
+def checked_statics(task: Task, plan: str | Path, replay: Replay | None = None) -> StaticsReport:
+    """The statics of a valid plan (its ``replay`` when the caller has made it), raising OverCapacity at its first
+    overloaded state or under the service load."""
     steps = plan_steps(task, plan)
-    report = task.statics(steps, str(plan))
+    states = (replay if replay is not None else task.validate(steps)).states
+    report = check_states(task.problem, states, task.physics)
     if not report.ok:
-        number = report.failed_step or 0
-        action = f" {steps[number - 1].label}" if number else ""
-        raise OverCapacity(f"{plan}: {report.reason().replace(':', action + ':', 1)}")
+        raise OverCapacity(f"{plan}: {report.reason([s.label for s in steps])}")
     if task.physics.service_load > 0:
-        final = task.validate(steps).states[-1]
-        peak, overload, where = service_check(task.problem, final, task.physics)
-        if peak > 1.0 and overload is not None and where is not None:
+        peak, overload, where = service_check(task.problem, states[-1], task.physics)
+        if peak > CAPACITY and overload is not None and where is not None:
             raise OverCapacity(f"{plan}: the finished structure under a service load of "
                                f"{task.physics.service_load:g} N at ({where[0]}, {where[1]}, {where[2]}): "
                                f"{overload.text()}")
-    return report, steps
+    return report
 
 
 def statics_line(report: StaticsReport) -> str:

@@ -57,6 +57,7 @@ class Physics:
 
 
 DEFAULT_PHYSICS = Physics()
+CAPACITY = 1.0  # a joint's utilisation at its capacity: a state with a joint above it is overloaded
 PHYSICS_KEYS = tuple(f.name for f in fields(Physics))
 _MAY_BE_ZERO = ("transit_factor", "service_load")
 

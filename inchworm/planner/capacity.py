@@ -34,7 +34,7 @@ def goal_overload(task: CompiledTask) -> str | None:
     except StaticsError:  # the goal's robots alone are held by nothing: only scaffold can carry them
         return None
     overload = worst_joint(analysis)
-    if analysis.peak <= 1.0 or overload is None:
+    if not analysis.overloaded or overload is None:
         return None
     pose = next((r.pose for r in goal if overload.connector in r.cells), None)
     owner = f"of the goal robot at {pose}" if pose is not None else "of the site's structure"
@@ -54,5 +54,6 @@ def breaks(task: CompiledTask, steps: Sequence[Step], planner: str) -> str | Non
     report = plan_statics(task, steps)
     if report is None or report.ok:
         return None
-    return f"no plan within capacity: {planner}'s plan of {len(steps)} steps is over capacity at {report.reason()}"
+    return (f"no plan within capacity: {planner}'s plan of {len(steps)} steps is over capacity at "
+            f"{report.reason([s.label for s in steps])}")
 

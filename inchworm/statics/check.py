@@ -8,6 +8,7 @@ thousand nodes).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 from inchworm.dsl.physics import Physics
@@ -103,11 +104,14 @@ class StaticsReport:
     def peak_step(self) -> int:
         return max(range(len(self.peaks)), key=self.peaks.__getitem__) if self.peaks else 0
 
-    def reason(self) -> str:
+    def reason(self, labels: Sequence[str] = ()) -> str:
+        """``step N: connector ...`` (``step N (action ...)`` with the plan's ``labels``), or '' when none is over."""
         if self.failed_step is None:
             return ""
         overload = self.worst[self.failed_step]
         where = "the start" if self.failed_step == 0 else f"step {self.failed_step}"
+        if 0 < self.failed_step <= len(labels):
+            where += f" {labels[self.failed_step - 1]}"
         return f"{where}: {overload.text() if overload else 'over capacity'}"
 
 
@@ -122,7 +126,7 @@ def check_states(problem: Problem, states: tuple[State, ...] | list[State], phys
         analysis = analyser.analyse(state)
         peaks.append(analysis.peak)
         worst.append(worst_joint(analysis))
-        if failed is None and analysis.peak > 1.0:
+        if failed is None and analysis.overloaded:
             failed = number
             if stop_at_failure:
                 break

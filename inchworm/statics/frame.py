@@ -9,6 +9,7 @@ Transit and failed robots are loads on whatever they lie on.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -31,7 +32,7 @@ class StaticModel:
     resting: np.ndarray  # bool per node: floor or an obstacle just below
     bodies: np.ndarray  # (B, 2) node indices, the second one pitch along +axis from the first
     joints: np.ndarray  # (J, 2) likewise
-    loads: np.ndarray  # (N, 3)
+    loads: np.ndarray  # (N, 6): forces, then moments
 
     @property
     def size(self) -> int:
@@ -42,9 +43,12 @@ class StaticModel:
         return self.points[a], self.points[b]
 
 
-def _ground_below(problem: Problem, cell: Cell) -> bool:
-    below = (cell[0], cell[1], cell[2] - 1)
-    return cell[2] == 0 or below in problem.terrain_obstacles
+def on_ground(problem: Problem, cells: Sequence[Cell]) -> np.ndarray:
+    """Which ``cells`` rest on the ground: on the floor (z = 0), or on a terrain obstacle just below."""
+    resting = np.array([cell[2] == 0 for cell in cells], dtype=bool)
+    if problem.terrain_obstacles:
+        resting |= np.array([(x, y, z - 1) in problem.terrain_obstacles for x, y, z in cells], dtype=bool)
+    return resting
 
 
 def static_model(problem: Problem, state: State, physics: Physics) -> StaticModel:
@@ -62,9 +66,7 @@ def skeleton_of(problem: Problem, structure: tuple[Robot, ...], physics: Physics
     cells = np.array(points, dtype=np.int64).reshape(-1, 3)
     fixed = np.zeros(count, dtype=bool)
     fixed[placed:] = True
-    resting = ~fixed & (cells[:, 2] == 0)
-    if problem.terrain_obstacles:
-        resting |= ~fixed & np.array([(x, y, z - 1) in problem.terrain_obstacles for x, y, z in points], dtype=bool)
+    resting = ~fixed & on_ground(problem, points)
     first = (4 * np.arange(len(structure))[:, None] + np.arange(3)).ravel()  # a robot's segments, node k to k + 1
     up = cells[first + 1].sum(axis=1) > cells[first].sum(axis=1)
     bodies = np.column_stack([np.where(up, first, first + 1), np.where(up, first + 1, first)])
@@ -128,7 +130,7 @@ def _carry(problem: Problem, robot: Robot, weight: float, pitch: float, index: d
     """
     own = set(robot.cells)
     carriers = sorted({n for c in robot.cells for n in neighbours(c) if n in index and n not in own})
-    ground = sum(1 for c in robot.cells if _ground_below(problem, c))
+    ground = int(on_ground(problem, robot.cells).sum())
     share = weight / max(1, len(carriers) + ground)
     centre = np.mean(np.array(robot.cells, dtype=float), axis=0)
     for cell in carriers:

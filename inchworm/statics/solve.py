@@ -21,7 +21,7 @@ from scipy.sparse import coo_matrix, csc_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
-from inchworm.dsl.physics import Physics
+from inchworm.dsl.physics import CAPACITY, Physics
 from inchworm.errors import ExitCode, InchwormError
 from inchworm.model.geometry import Cell
 from inchworm.statics.frame import StaticModel
@@ -91,7 +91,7 @@ class Stiffness:
     model: StaticModel
     physics: Physics
     matrix: csr_matrix = field(init=False)
-    groups: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(init=False)  # pairs, T, k, is_joint
+    groups: list[tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = field(init=False)  # pairs, T, k, is it joints
     rows: list[np.ndarray] = field(init=False)  # each group's indices into model.bodies or model.joints
     entries: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False)  # (row, col, value), row by row
     parts: np.ndarray = field(init=False)  # each node's connected part of the frame
@@ -113,7 +113,7 @@ class Stiffness:
                 rows.append(np.repeat(dofs, 12, axis=1).ravel())
                 cols.append(np.tile(dofs, (1, 12)).ravel())
                 data.append(np.tile(world.ravel(), len(chosen)))
-                self.groups.append((chosen, t, local, np.full(len(chosen), is_joint)))
+                self.groups.append((chosen, t, local, is_joint))
                 self.rows.append(rows_of_axis)
         size = 6 * self.model.size
         join = (lambda parts: np.concatenate(parts)) if rows else (lambda parts: np.zeros(0))
@@ -178,6 +178,10 @@ class Analysis:
     def peak(self) -> float:
         return float(self.utilisation.max()) if len(self.utilisation) else 0.0
 
+    @property
+    def overloaded(self) -> bool:
+        return self.peak > CAPACITY
+
     def worst(self) -> int | None:
         """The index of the most utilised joint, or None when there is none."""
         return int(np.argmax(self.utilisation)) if len(self.utilisation) else None
@@ -228,7 +232,7 @@ def _joint_forces(model: StaticModel, physics: Physics, stiffness: Stiffness, di
     count = len(model.joints)
     forces = np.zeros((count, 12))
     for (pairs, t, local, is_joint), rows in zip(stiffness.groups, stiffness.rows):
-        if not is_joint[0]:
+        if not is_joint:
             continue
         ends = np.hstack([displacement[pairs[:, 0]], displacement[pairs[:, 1]]])
         forces[rows] = ends @ (local @ t).T

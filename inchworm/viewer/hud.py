@@ -13,6 +13,7 @@ from functools import lru_cache
 
 from PIL import Image, ImageDraw, ImageFont
 
+from inchworm.dsl.physics import CAPACITY
 from inchworm.viewer import palette
 from inchworm.viewer.palette import Style
 
@@ -90,7 +91,7 @@ def utilisation_panel(peak: float, lines: Sequence[str], size: int = FONT_SIZE -
     ``lines`` under it."""
     font = _font(size)
     caption = "connector utilisation"
-    verdict = f"peak {peak * 100:.0f} %" + (" · over capacity" if peak > 1.0 else "")
+    verdict = f"peak {peak * 100:.0f} %" + (" · over capacity" if peak > CAPACITY else "")
     left = PAD + int(font.getlength(caption)) + 2 * PAD
     top_row = left + SCALE_WIDTH + 2 * PAD + int(font.getlength(verdict)) + PAD
     line_height = size + ROW_GAP

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from inchworm.dsl.physics import CAPACITY
+
 
 @dataclass(frozen=True)
 class Style:
@@ -71,7 +73,7 @@ def _ramp(stops: tuple[tuple[float, int], ...], value: float) -> tuple[float, fl
 
 def utilisation_rgb(value: float) -> tuple[float, float, float]:
     """The colour of a utilisation: green at 0 through yellow to red at 1.0, then magenta to near-black at 1.5."""
-    if value > 1.0:
+    if value > CAPACITY:
         return _ramp(_OVER, min(value, UTILISATION_TOP))
     return _ramp(_WITHIN, max(value, 0.0))
 
@@ -79,9 +81,9 @@ def utilisation_rgb(value: float) -> tuple[float, float, float]:
 def utilisation_level(value: float) -> int:
     """The step of the scale a utilisation is drawn in: ``ceil(value / 5 %)``, over capacity exactly when above 1.0."""
     top = round(UTILISATION_TOP / UTILISATION_STEP)
-    full = round(1.0 / UTILISATION_STEP)
+    full = round(CAPACITY / UTILISATION_STEP)
     steps = math.ceil(value / UTILISATION_STEP - 1e-9)
-    return min(max(steps, full + 1), top) if value > 1.0 else min(max(steps, 0), full)
+    return min(max(steps, full + 1), top) if value > CAPACITY else min(max(steps, 0), full)
 
 
 def level_rgb(level: int) -> tuple[float, float, float]:
@@ -90,4 +92,4 @@ def level_rgb(level: int) -> tuple[float, float, float]:
 
 
 def overloaded(level: int) -> bool:
-    return level * UTILISATION_STEP > 1.0 + 1e-9
+    return level * UTILISATION_STEP > CAPACITY + 1e-9

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from inchworm.dsl.physics import Physics
+from inchworm.dsl.physics import CAPACITY, Physics
 from inchworm.model.geometry import Pose, pose_of
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
@@ -22,7 +22,6 @@ from inchworm.simulator import replay
 from inchworm.statics.check import Analyser, check_states, worst_joint
 from inchworm.statics.solve import StaticsError
 
-CAPACITY = 1.0  # the largest utilisation a joint may reach
 STRAIN_WEIGHT = 8.0  # robots a structure at capacity is worth in the heuristic (it prefers supported orders)...
 STRAIN_FROM = 0.5  # ...counted from this utilisation up (below it, the search is the one without statics)
 KEEP = 48  # structures whose stiffness and factorisations are kept (a build's children ride its structure)
@@ -52,7 +51,7 @@ class Capacity:
             return str(error)
         if key is not None:
             self.peaks[key] = analysis.peak
-        if analysis.peak <= CAPACITY:
+        if not analysis.overloaded:
             return None
         overload = worst_joint(analysis)
         return overload.text(owner="") if overload else f"over capacity ({analysis.peak * 100:.0f} %)"
