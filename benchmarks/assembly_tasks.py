@@ -97,6 +97,29 @@ def floor(gs: int, rng: random.Random) -> BenchTask:
     return reach(gs, target, "floor target", ("paper",))
 
 
+def mirrored(task: BenchTask) -> BenchTask:
+    """``task`` mirrored in the plane x = y: every cell's x and y swapped, x axes made y axes and back."""
+    swap = {"x": "y", "y": "x", "z": "z"}
+
+    def cell(c: list[int]) -> list[int]:
+        return [c[1], c[0], c[2]]
+
+    def pose(p: dict) -> dict:
+        return {"at": cell(p["at"]), "axis": swap[p["axis"]]}
+
+    problem = dict(task.problem, apertures=[pose(a) for a in task.problem["apertures"]])
+    if isinstance(problem["grid"], list):
+        problem["grid"] = cell(problem["grid"])
+    if "obstacles" in problem:
+        problem["obstacles"] = [{"box": {"min": cell(o["box"]["min"]), "max": cell(o["box"]["max"])}}
+                                for o in problem["obstacles"]]
+    goal = dict(problem["goal"])
+    goal.update({"reach": cell(goal["reach"])} if "reach" in goal else {})
+    goal.update({"robots": [pose(p) for p in goal["robots"]]} if "robots" in goal else {})
+    goal.update({"occupied": [cell(c) for c in goal["occupied"]]} if "occupied" in goal else {})
+    return BenchTask(task.name + "-mirrored", task.family, task.gs, dict(problem, goal=goal), task.actions)
+
+
 def task_set(scale: str = "full", seed: int = 7) -> list[BenchTask]:
     """The benchmark's tasks; ``small`` keeps the sizes Fast Downward may still solve."""
     rng = random.Random(seed)

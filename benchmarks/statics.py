@@ -10,6 +10,7 @@ at most 2x the time without.
 
     python benchmarks/statics.py              # the full set (60 s per run)
     python benchmarks/statics.py --quick      # the smaller builds
+    python benchmarks/statics.py --fresh      # tasks not tuned on: new seeds, mirrored and moved builds
 """
 
 from __future__ import annotations
@@ -26,12 +27,19 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import inchworm  # noqa: E402
-from assembly_tasks import BenchTask, bridge, cube, cubes, floor, high, write  # noqa: E402
+from assembly_tasks import BenchTask, bridge, cube, cubes, floor, high, mirrored, write  # noqa: E402
 from inchworm.errors import LimitError, NoPlanError  # noqa: E402
 from machine import describe  # noqa: E402
 
 RESULTS = HERE / "results"
 TARGETS = "a plan within capacity for >= 90 % of the builds; median time <= 2x the time without statics"
+
+
+def fresh() -> list[BenchTask]:
+    """Builds the strain weight was not tuned on: high targets of new seeds, bridges and a cube mirrored
+    (crossed along y), cubes moved."""
+    return [high(15, random.Random(11)), high(15, random.Random(13)), high(30, random.Random(12)),
+            mirrored(bridge(20, 3)), mirrored(bridge(20, 5)), mirrored(cube(10, 0)), cube(20, 6), cube(14, 2)]
 
 
 def builds(quick: bool) -> list[BenchTask]:
@@ -112,16 +120,18 @@ def summary(rows: list[dict]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the smaller builds only")
+    parser.add_argument("--fresh", action="store_true", help="builds not tuned on: new seeds, mirrored, moved")
     parser.add_argument("--limit", type=float, default=60.0, help="wall-clock seconds per planning call")
     parser.add_argument("--output", default=None, help="CSV path (default benchmarks/results/statics[-quick].csv)")
     args = parser.parse_args(argv)
     print(f"# {describe()}", flush=True)
     directory = RESULTS / "statics"
     rows = []
-    for bench in builds(args.quick):
+    for bench in fresh() if args.fresh else builds(args.quick):
         rows.append(measure(bench, directory, args.limit))
         print(table(rows)[-1], flush=True)
-    output = Path(args.output) if args.output else RESULTS / ("statics-quick.csv" if args.quick else "statics.csv")
+    name = "statics-fresh" if args.fresh else "statics-quick" if args.quick else "statics"
+    output = Path(args.output) if args.output else RESULTS / f"{name}.csv"
     with open(output, "w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -76,9 +76,8 @@ class Task(CompiledTask):
 
     def statics(self, plan: PlanLike, name: str = "the plan") -> StaticsReport:
         """The frame analysed at the start and after every step (docs/model.md, "Statics"); raises PlanRejected for an invalid plan."""
-        from inchworm.statics.check import (
-            check_states,  # scipy's sparse solvers, only when asked for
-        )
+        # scipy's sparse solvers, imported only when statics is asked for
+        from inchworm.statics.check import check_states
 
         steps = self.steps(plan)
         checked = replay(self.problem, steps)

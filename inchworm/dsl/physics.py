@@ -6,10 +6,9 @@ override any of them, key by key: defaults, then each pack in order, then the pr
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 
-from inchworm.dsl.source import Node, describe, mapping
+from inchworm.dsl.source import Node, mapping, number
 from inchworm.errors import InputError, Position
 
 Overrides = tuple[tuple[str, float, Position], ...]  # key, value and where the file gives it
@@ -62,28 +61,20 @@ PHYSICS_KEYS = tuple(f.name for f in fields(Physics))
 _MAY_BE_ZERO = ("transit_factor", "service_load")
 
 
-def _number(node: Node, key: str) -> float:
-    value = node.value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise node.fail(f"physics '{key}' must be a number, not {describe(value)}")
-    try:
-        number = float(value)
-    except OverflowError:
-        raise node.fail(f"physics '{key}' is too large") from None
-    if not math.isfinite(number):
-        raise node.fail(f"physics '{key}' must be finite, not {value}")
+def _value(node: Node, key: str) -> float:
+    value = number(node, f"physics '{key}'")
     if key in _MAY_BE_ZERO:
-        if number < 0:
-            raise node.fail(f"physics '{key}' must be zero or more, not {value}")
-    elif number <= 0:
-        raise node.fail(f"physics '{key}' must be more than zero, not {value}")
-    return number
+        if value < 0:
+            raise node.fail(f"physics '{key}' must be zero or more, not {node.value}")
+    elif value <= 0:
+        raise node.fail(f"physics '{key}' must be more than zero, not {node.value}")
+    return value
 
 
 def parse_physics(node: Node) -> Overrides:
     """The overrides a ``physics:`` mapping gives, checked key by key (the units are those of ``Physics``)."""
     items = mapping(node, optional=PHYSICS_KEYS, what="physics")
-    overrides = tuple((key, _number(value, key), value.pos) for key, value in items.items())
+    overrides = tuple((key, _value(value, key), value.pos) for key, value in items.items())
     resolve_physics(overrides)
     return overrides
 

@@ -8,6 +8,7 @@ traced back to the file (also inside folded, multi-line and escaped strings).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -378,6 +379,20 @@ def integer(node: Node, what: str, minimum: int | None = None) -> int:
     if minimum is not None and value < minimum:
         raise node.fail(f"{what} must be at least {minimum}, not {value}")
     return value
+
+
+def number(node: Node, what: str) -> float:
+    """A finite number, written as an integer or a float (not a bool)."""
+    value = node.value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise node.fail(f"{what} must be a number, not {describe(value)}")
+    try:
+        result = float(value)
+    except OverflowError:
+        raise node.fail(f"{what} is too large for a number") from None
+    if not math.isfinite(result):
+        raise node.fail(f"{what} must be finite, not {value}")
+    return result
 
 
 def text(node: Node, what: str) -> str:

@@ -8,7 +8,6 @@ Both tests are vectorised over (triangle, lattice point) pairs near each triangl
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections.abc import Iterator
@@ -19,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
-from inchworm.dsl.source import Node, mapping, sequence
+from inchworm.dsl.source import Node, mapping, number, sequence
 from inchworm.errors import quote
 from inchworm.model.geometry import Cell
 
@@ -175,17 +174,10 @@ def grid_cells(grid: np.ndarray) -> frozenset[Cell]:
 # --- reading the problem file's entries ---------------------------------------------------
 
 
-def _number(node: Node, what: str) -> float:
-    value = node.value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise node.fail(f"{what} must be a number, not {value!r}")
-    return float(value)
-
-
 def _scale(items: dict[str, Node]) -> float:
     if "scale" not in items:
         return 1.0
-    scale = _number(items["scale"], "scale")
+    scale = number(items["scale"], "scale")
     if scale <= 0:
         raise items["scale"].fail(f"scale must be positive, not {items['scale'].value!r}")
     return scale
@@ -198,7 +190,7 @@ def _offset(items: dict[str, Node]) -> np.ndarray:
     values = sequence(node, "offset")
     if len(values) != 3:
         raise node.fail("offset must be three numbers [x, y, z] (lattice units)")
-    return np.array([_number(v, "an offset") for v in values])
+    return np.array([number(v, "an offset") for v in values])
 
 
 def _file(node: Node, what: str, formats: tuple[str, ...] = ()) -> tuple[Path, str]:
