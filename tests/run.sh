@@ -28,6 +28,7 @@ if [ "$(cat "$STAMP" 2>/dev/null)" != "$WANTED" ]; then
   "$VENV/bin/python" -m pip install -q -e ".[test]"
   echo "$WANTED" > "$STAMP"
 fi
-# One pytest worker per core (pytest-xdist), each test file on one worker (its tests may build on each other's
-# files and share module fixtures): CI's two cores halve the suite's time. `-n 0` runs it in one process.
-exec "$VENV/bin/python" -m pytest -q -n auto --dist loadfile "$@"
+# One pytest worker per core (pytest-xdist): CI's two cores halve the suite's time. Tests are dealt out one
+# by one; those marked xdist_group (the tutorial, whose commands build on each other's files) stay on one
+# worker, in order. `-n 0` runs the suite in one process.
+exec "$VENV/bin/python" -m pytest -q -n auto --dist loadgroup "$@"

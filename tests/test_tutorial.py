@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT, run_cli
 
-pytestmark = [pytest.mark.slow, pytest.mark.fd]
+pytestmark = [pytest.mark.slow, pytest.mark.fd,
+              pytest.mark.xdist_group("tutorial")]  # its commands build on each other's files: one worker, in order
 
 DOC = ROOT / "docs" / "authoring.md"
 FENCE = re.compile(r"^(`{3,})(\w*)\s*$")
