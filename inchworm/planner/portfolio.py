@@ -231,9 +231,10 @@ def _status(runs: list[Run]) -> str:
 
 
 def _answer(task: CompiledTask, runs: list[Run], mode: str) -> Found:
-    """The shorter plan (the first found on a tie), or the failure both planners' reports make."""
+    """The shorter plan (the assembly planner's on a tie, whichever finished first), or the failure both planners'
+    reports make."""
 
-    found = sorted((r for r in runs if r.plan), key=lambda r: (len(r.plan.labels), r.seconds))
+    found = sorted((r for r in runs if r.plan), key=lambda r: (len(r.plan.labels), r.name != "assembly"))
     if not found:
         raise _failure(runs)
     best = found[0]
