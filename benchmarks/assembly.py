@@ -38,23 +38,29 @@ RUNS = {  # name: (planner, search)
 
 def run_one(problem: str, actions: list[str], planner: str, search: str, limit: float) -> dict:
     """In this process: plan once and report the outcome, the plan length and the peak memory."""
+    return plan_once(problem, actions, planner, search, limit)[0]
+
+
+def plan_once(problem: str, actions: list[str], planner: str, search: str, limit: float):
+    """``run_one``'s row, and the plan result or the error the planner raised."""
     import inchworm
 
     start = time.monotonic()
+    answer = None
     try:
         task = inchworm.load(problem, actions)
-        result = task.plan(planner=planner, search=search, via="fdr", time_limit=limit)
-        outcome, length = "solved", result.length
-    except inchworm.LimitError:
-        outcome, length = "limit", None
-    except inchworm.NoPlanError:
-        outcome, length = "no plan", None
+        answer = task.plan(planner=planner, search=search, via="fdr", time_limit=limit)
+        outcome, length = "solved", answer.length
+    except inchworm.LimitError as error:
+        outcome, length, answer = "limit", None, error
+    except inchworm.NoPlanError as error:
+        outcome, length, answer = "no plan", None, error
     except inchworm.InchwormError as error:
-        outcome, length = f"error: {error}", None
+        outcome, length, answer = f"error: {error}", None, error
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     return {"outcome": outcome, "length": length, "seconds": round(time.monotonic() - start, 2),
-            "peak_mb": round(max(own, children), 1)}
+            "peak_mb": round(max(own, children), 1)}, answer
 
 
 def measure(task: BenchTask, path: Path, run: str, limit: float) -> dict:
