@@ -13,9 +13,12 @@ import time
 from typing import TYPE_CHECKING
 
 from inchworm.compiler.naming import name_steps
+from inchworm.errors import LimitError, NoPlanError
 from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import goals_of
-from inchworm.planner.assembly.order import search
+from inchworm.planner.assembly.order import Outcome, search
+from inchworm.planner.assembly.tiling import tiled
 from inchworm.planner.assembly.pipeline import pipelined
 from inchworm.planner.assembly.transit import Moves
 from inchworm.planner.base import Found, PlanOptions
@@ -24,9 +27,31 @@ from inchworm.progress import Progress
 PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the parallel schedule
 PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the minimum
 PIPELINE_MIN_SECONDS = 0.75
+TILED_SHARE = 0.5  # of the time left, for the goal's cells tiled by poses before the cells as given
+TILED_SECONDS = 60.0  # the same without a time limit
 
 if TYPE_CHECKING:
     from inchworm.compiler.task import CompiledTask
+    from inchworm.planner.assembly.capacity import Capacity
+
+
+def _tiled_first(problem: Problem, moves: Moves, deadline: float | None, report, improve: bool,
+                 capacity: Capacity | None) -> tuple[Outcome, str]:
+    """The build order for the goal's cells tiled by poses (``tiling``) within a share of the time, else
+    for the goal as given; and what the plan line says of the tiling."""
+    guided = tiled(problem)
+    note = ""
+    if guided is not None:
+        now = time.monotonic()
+        share = now + (TILED_SECONDS if deadline is None else TILED_SHARE * max(0.0, deadline - now))
+        poses = len(guided.goal.poses) - len(problem.goal.poses)
+        try:
+            outcome = search(guided, moves, goals_of(guided, moves), share if deadline is None else min(share, deadline),
+                             report, improve, capacity)
+            return outcome, f", the goal's cells tiled by {poses} poses"
+        except (LimitError, NoPlanError):
+            note = f", the goal's cells as given (tiled by {poses} poses, no plan in its share of the time)"
+    return search(problem, moves, goals_of(problem, moves), deadline, report, improve, capacity), note
 
 
 def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
@@ -42,9 +67,8 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     progress = Progress(options.progress)
     progress.show("assembly planner", "reading the goal")
     try:
-        outcome = search(problem, moves, goals_of(problem, moves), deadline,
-                         (lambda detail: progress.show("assembly planner", detail)) if options.progress else None,
-                         options.improve, capacity)
+        report = (lambda detail: progress.show("assembly planner", detail)) if options.progress else None
+        outcome, tiling = _tiled_first(problem, moves, deadline, report, options.improve, capacity)
         actions, timing, checked = outcome.actions, "", False
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
@@ -63,4 +87,4 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",
                  f"the assembly planner in {seconds:.2f} s ({outcome.delivered} robots delivered, "
-                 f"{outcome.explored} structures explored{timing})", statics_checked=checked)
+                 f"{outcome.explored} structures explored{tiling}{timing})", statics_checked=checked)

@@ -1,0 +1,57 @@
+"""Occupied goal cells tiled by robot poses (planner/assembly/tiling.py), and the plans planned through them."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+import inchworm
+from inchworm.model.geometry import Pose
+from inchworm.planner.assembly.tiling import tile, tiled
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+
+from assembly_tasks import SYMMETRIES, cube, transformed, write  # noqa: E402
+
+PACKS = ("paper", "bridge")
+
+
+def _cells(poses: list[Pose]) -> list[tuple[int, int, int]]:
+    return [c for p in poses for c in p.cells()]
+
+
+def test_the_cube_by_cells_tiles_exactly_under_every_symmetry():
+    for symmetry in SYMMETRIES:
+        task = transformed(cube(12, 2, "cells"), symmetry)
+        cells = frozenset(tuple(c) for c in task.problem["goal"]["occupied"])
+        poses, left = tile(cells)
+        assert not left and len(poses) == 12, symmetry
+        assert sorted(_cells(poses)) == sorted(cells)  # every cell once: no overlap, nothing outside
+
+
+def test_cells_no_run_of_four_covers_are_left_as_cells():
+    row = frozenset((x, 0, 0) for x in range(5)) | {(0, 1, 0), (9, 9, 0)}
+    poses, left = tile(row)
+    assert len(poses) == 1 and len(left) == 3
+    assert set(_cells(poses)) | left == row and set(_cells(poses)).isdisjoint(left)
+    assert tile(frozenset({(0, 0, 0), (1, 0, 0)})) == ([], frozenset({(0, 0, 0), (1, 0, 0)}))
+
+
+def test_the_tiled_problem_keeps_what_the_goal_asks(tmp_path):
+    task = inchworm.load(write(cube(12, 2, "cells"), tmp_path), PACKS)
+    guided = tiled(task.problem)
+    assert guided is not None and not guided.goal.occupied and len(guided.goal.poses) == 12
+    assert set(_cells(list(guided.goal.poses))) == set(task.problem.goal.occupied)
+    assert guided.goal.reach == task.problem.goal.reach and guided.obstacles == task.problem.obstacles
+
+
+@pytest.mark.slow
+def test_a_cube_by_cells_is_planned_through_its_tiling(tmp_path):
+    task = inchworm.load(write(transformed(cube(12, 2, "cells"), SYMMETRIES[5]), tmp_path), PACKS)
+    result = task.plan(planner="assembly", time_limit=120)
+    assert "the goal's cells tiled by 12 poses" in result.detail
+    assert task.validate(result).ok
+    held = {c for r in result.states[-1].robots for c in r.cells}
+    assert set(task.problem.goal.occupied) <= held
