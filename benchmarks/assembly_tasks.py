@@ -266,22 +266,24 @@ def _cube_box(corner: tuple[int, int, int]) -> Box:
     return corner, (corner[0] + 4, corner[1] + 4, corner[2] + 5)
 
 
-def _portal(corner: tuple[int, int, int]) -> list[dict]:
-    """Two posts standing four apart along x and the beam across their tops."""
-    x, y, z = corner
-    return [{"at": [x, y, z], "axis": "z"}, {"at": [x + 3, y, z], "axis": "z"}, {"at": [x, y, z + 4], "axis": "x"}]
+def _table(corner: tuple[int, int, int]) -> list[dict]:
+    """The cube's ring and its four posts, without the top ring."""
+    return cube_poses(corner)[:8]
 
 
 def pose_goal(rng: random.Random, index: int) -> BenchTask:
-    """A cube (by poses or by cells) or a portal anywhere on the floor of a room GS 14-28."""
+    """A cube (by poses or by cells) or a table (the cube without its top ring) anywhere on the floor of a
+    room GS 14-28. (Not a post standing on the floor itself: ``place_post`` raises a post from a line,
+    and neither planner found a plan for one such post in a GS 10 room in 60 s; the reach relaxation
+    cannot tell whether one exists.)"""
     gs = rng.randint(14, 28)
     aperture, clear = _random_aperture(rng, gs)
-    kind = rng.choice(("poses", "cells", "portal"))
+    kind = rng.choice(("poses", "cells", "table"))
     while True:
         corner = (rng.randrange(MARGIN, gs - 4 - MARGIN), rng.randrange(MARGIN, gs - 4 - MARGIN), 0)
         if not _overlaps(_cube_box(corner), clear, margin=1):
             break
-    goal = {"robots": _portal(corner)} if kind == "portal" else (
+    goal = {"robots": _table(corner)} if kind == "table" else (
         {"robots": cube_poses(corner)} if kind == "poses" else {"occupied": cube_cells(corner)})
     problem = {"grid": gs, "robots": 14 + 2 * _distance(corner, aperture) // 3, "apertures": [aperture],
                "goal": goal}
