@@ -241,6 +241,7 @@ def write(task: BenchTask, directory: Path) -> Path:
 # --- the classes users build, drawn fresh --------------------------------------------------
 
 Box = tuple[tuple[int, int, int], tuple[int, int, int]]  # inclusive min and max corners
+PLATFORM = 5  # the height of the platform a drawn cube stands on
 MARGIN = 2  # free cells a drawn goal keeps from the room's walls, and a drawn obstacle from the goal
 
 
@@ -291,12 +292,17 @@ def pose_goal(rng: random.Random, index: int) -> BenchTask:
 
 
 def by_obstacle(rng: random.Random, index: int) -> BenchTask:
-    """A cube behind a low wall, beside a block, or on a platform (GS 16-26)."""
+    """A cube behind a low wall, beside a block, or on a platform 5 high (GS 16-26).
+
+    The platform is 5 high because with ``paper`` and ``bridge`` horizontal robots lie only at
+    z = 0 or on top of posts, z = 5a + 4b (docs/assembly.md, "Where it fails"): a cube's ring on a
+    platform 1 or 2 high has no plan at all, a ring at z = 5 may.
+    """
     gs = rng.randint(16, 26)
     aperture, clear = _random_aperture(rng, gs)
     where = rng.choice(("behind", "beside", "on"))
     while True:
-        height = rng.randint(1, 2) if where == "on" else rng.randint(1, 3)
+        height = PLATFORM if where == "on" else rng.randint(1, 3)
         corner = (rng.randrange(9, gs - 4 - MARGIN), rng.randrange(MARGIN, gs - 4 - MARGIN),
                   height if where == "on" else 0)
         cx, cy, _ = corner
@@ -437,7 +443,7 @@ def clutter(rng: random.Random, index: int) -> BenchTask:
     boxes: list[Box] = []
     while len(boxes) < rng.randint(20, 40):
         low = (rng.randrange(gs - 2), rng.randrange(gs - 2), 0)
-        high = (low[0] + rng.randint(0, 3), low[1] + rng.randint(0, 3), rng.randint(0, gs // 3))
+        high = (min(gs - 1, low[0] + rng.randint(0, 3)), min(gs - 1, low[1] + rng.randint(0, 3)), rng.randint(0, gs // 3))
         if not _overlaps((low, high), clear, margin=2) and not _overlaps((low, high), keep_target):
             boxes.append((low, high))
     problem = {"grid": gs, "robots": gs, "apertures": [aperture], "obstacles": [_box(*b) for b in boxes],
