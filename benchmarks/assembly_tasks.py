@@ -396,14 +396,12 @@ def _shape(kind: str, at: tuple[int, int], rng: random.Random):
 
 
 def mesh_goal(rng: random.Random, index: int) -> BenchTask:
-    """``goal: occupied: {mesh: ...}``: a wall, a ring, an arch or a letter somewhere in a room GS 14-22."""
-    gs = rng.randint(14, 22)
-    aperture, clear = _random_aperture(rng, gs)
+    """``goal: occupied: {mesh: ...}``: a wall, a ring, an arch or a letter somewhere in a room GS 15-22,
+    clear of the aperture's rail by a cell."""
+    gs = rng.randint(15, 22)
+    aperture, _ = _random_aperture(rng, gs)
     kind = rng.choice(("wall", "ring", "arch", "L", "T", "U", "H"))
-    while True:
-        at = (rng.randrange(5, gs - 6 - MARGIN), rng.randrange(MARGIN, gs - 6 - MARGIN))
-        if not _overlaps(((at[0], at[1], 0), (at[0] + 6, at[1] + 6, 6)), clear, margin=1):
-            break
+    at = (rng.randrange(6, gs - 6 - MARGIN), rng.randrange(MARGIN, gs - 6 - MARGIN))
     name = f"mesh-{kind}-{index}"
     problem = {"grid": gs, "robots": 40, "apertures": [aperture], "goal": {"occupied": {"mesh": f"{name}.stl"}}}
     return BenchTask(name, "mesh goal", gs, problem, files={f"{name}.stl": _shape(kind, at, rng)})
