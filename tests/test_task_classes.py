@@ -64,3 +64,14 @@ def test_every_benchmark_task_has_a_symmetric_copy():
     copies = symmetric_copies(originals, seed=3)
     assert len(copies) == len(originals)
     assert all(c.name.startswith(o.name + "-") and c.name != o.name for o, c in zip(originals, copies))
+
+
+def test_the_generality_benchmark_checks_plans_with_val_and_unified_planning(tmp_path):
+    from generality import independent_checks
+
+    path = write(BenchTask("near", "test", 8, {"grid": [8, 4, 4], "robots": 3,
+                                                 "apertures": [{"at": [0, 1, 1], "axis": "x"}],
+                                                 "goal": {"reach": [6, 1, 0]}}), tmp_path)
+    labels = list(inchworm.load(path, PACKS).plan(planner="assembly", time_limit=60).labels)
+    assert independent_checks(str(path), list(PACKS), labels) == "ok"
+    assert independent_checks(str(path), list(PACKS), labels[1:]) == "VAL rejects it"

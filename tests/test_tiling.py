@@ -55,3 +55,28 @@ def test_a_cube_by_cells_is_planned_through_its_tiling(tmp_path):
     assert task.validate(result).ok
     held = {c for r in result.states[-1].robots for c in r.cells}
     assert set(task.problem.goal.occupied) <= held
+
+
+def test_a_pose_off_the_apertures_line_is_placed_by_following_its_scaffold_chain(tmp_path):
+    """The distance field reads one cell from the rider's place after two robots of line, whichever way the line
+    ends; the focused search stalls there, and its second pass, which follows the pose's own scaffold chain,
+    places it."""
+    from inchworm.model.grounding import build_schemas, canonical_schemas
+    from inchworm.planner.assembly.builds import root_build
+    from inchworm.planner.assembly.goals import goals_of
+    from inchworm.planner.assembly.order import SUBGOAL_BUDGET, Clock, Serial
+    from inchworm.planner.assembly.transit import Moves
+
+    path = tmp_path / "aside.yaml"
+    path.write_text("grid: 21\nrobots: 12\napertures: [{at: [0, 17, 1], axis: y}]\n"
+                    "goal: {robots: [{at: [13, 11, 0], axis: y}]}\n")
+    task = inchworm.load(path, PACKS)
+    problem = task.problem
+    moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
+    goals = goals_of(problem, moves)
+    clock = Clock(None, None, len(goals.parts), problem.robots)
+    found = Serial(problem, moves, goals, clock, True).place(root_build(problem, goals), 0)
+    assert found is not None and not found.missing
+    assert Pose((13, 11, 0), 1) in {r.pose for r in found.robots}
+    assert clock.explored <= 2 * SUBGOAL_BUDGET + 2
+    assert 0 in goals.by_group, "the second pass ran, with the pose's own chains"

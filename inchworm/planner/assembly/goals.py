@@ -8,7 +8,7 @@ group's cells, around obstacles (a breadth-first search over the grid, vectorise
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,6 +22,7 @@ BLOCK = 4  # occupied cells are grouped by blocks of this many points a side, on
 POSE_WEIGHT = 1.0  # robots a pose part needs
 CELL_WEIGHT = 1.0 / ROBOT_LENGTH  # a robot covers up to four goal cells
 CHAIN_BUDGET = 60_000  # poses the scaffold search behind the goal may label
+GROUP_CHAIN_BUDGET = 20_000  # the same behind one goal group (a focused search that failed without it)
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,15 @@ class Goals:
     groups: tuple[Group, ...]
     group_of: tuple[int, ...]  # the group of each part
     chains: Chains | None  # scaffold lengths to the goal's parts; None without parts
+    by_group: dict[int, Goals] = field(default_factory=dict, compare=False, repr=False)  # of_group's, computed
+
+    def of_group(self, problem: Problem, moves: Moves, group: int) -> Goals:
+        """These goals with the scaffold chains to ``group``'s parts alone, computed once per group."""
+        if group not in self.by_group:
+            parts = tuple(self.parts[i] for i in self.groups[group].parts)
+            self.by_group[group] = replace(self, chains=chains_to(problem, moves, parts, GROUP_CHAIN_BUDGET),
+                                           by_group={})
+        return self.by_group[group]
 
     def distance(self, group: int, cells: tuple[Cell, ...] | list[Cell]) -> int:
         field = self.groups[group].field

@@ -15,7 +15,7 @@ import itertools
 import math
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from inchworm.errors import LimitError, NoPlanError
@@ -190,15 +190,17 @@ def strained(estimate: Estimate, capacity: Capacity | None) -> Estimate:
     return lambda build: estimate(build) + capacity.strain(build)
 
 
-def focused(goals: Goals, group: int) -> Estimate:
-    """The heuristic of one goal group alone: its missing parts and the gap to them."""
+def focused(goals: Goals, group: int, chained: bool = False) -> Estimate:
+    """The heuristic of one goal group alone: its missing parts and the gap to them (when ``chained``, at least
+    the scaffold chain behind them: ``goals`` then holds the group's own chains)."""
     members = goals.groups[group].parts
 
     def estimate(build: Build) -> float:
         missing = [i for i in members if i in build.missing]
         if not missing:
             return 0.0
-        return sum(goals.parts[i].weight for i in missing) + max(0, build.distances[group] - 1) / ROBOT_LENGTH
+        gap = max(0, build.distances[group] - 1) / ROBOT_LENGTH
+        return sum(goals.parts[i].weight for i in missing) + (max(gap, build.chain) if chained else gap)
     return estimate
 
 
@@ -264,12 +266,18 @@ class Serial:
         return Level(build, groups[:SUBGOAL_CHOICES])
 
     def place(self, build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
-        """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``."""
+        """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``;
+        for a pose that search fails to place, a second one that follows the scaffold chain to it."""
         members = self.goals.groups[group].parts
-        return best_first(self.problem, self.moves, self.goals, build,
-                          strained(focused(self.goals, group), self.capacity),
-                          lambda b: not any(i in b.missing for i in members), self.clock, budget, chained=False,
-                          capacity=self.capacity)
+        placed = lambda b: not any(i in b.missing for i in members)  # noqa: E731
+        found = best_first(self.problem, self.moves, self.goals, build, strained(focused(self.goals, group),
+                           self.capacity), placed, self.clock, budget, chained=False, capacity=self.capacity)
+        if found is not None or any(self.goals.parts[i].pose is None for i in members):
+            return found
+        goals = self.goals.of_group(self.problem, self.moves, group)
+        start = replace(build, chain=goals.chains.gap([None] + [r.pose for r in build.robots if r.structure]))
+        return best_first(self.problem, self.moves, goals, start, strained(focused(goals, group, True),
+                          self.capacity), placed, self.clock, budget, chained=False, capacity=self.capacity)
 
     def push(self, stack: list[Level], at: int, group: int, found: Build) -> None:
         """``found`` (``group`` placed from ``stack[at]``) on top of ``stack[at]``, the levels above it dropped."""
