@@ -267,12 +267,12 @@ class Serial:
 
     def place(self, build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
         """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``;
-        for a pose that search fails to place, a second one that follows the scaffold chain to it."""
+        for poses or cells that search fails to place, a second one that follows the scaffold chain to them."""
         members = self.goals.groups[group].parts
         placed = lambda b: not any(i in b.missing for i in members)  # noqa: E731
         found = best_first(self.problem, self.moves, self.goals, build, strained(focused(self.goals, group),
                            self.capacity), placed, self.clock, budget, chained=False, capacity=self.capacity)
-        if found is not None or any(self.goals.parts[i].pose is None for i in members):
+        if found is not None or not any(self.goals.parts[i].weight for i in members):
             return found
         goals = self.goals.of_group(self.problem, self.moves, group)
         start = replace(build, chain=goals.chains.gap([None] + [r.pose for r in build.robots if r.structure]))
