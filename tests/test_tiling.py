@@ -39,6 +39,32 @@ def test_cells_no_run_of_four_covers_are_left_as_cells():
     assert tile(frozenset({(0, 0, 0), (1, 0, 0)})) == ([], frozenset({(0, 0, 0), (1, 0, 0)}))
 
 
+def test_the_search_backtracks_to_an_exact_tiling():
+    """Run along x from the corner first leaves four cells; the exact tiling takes the column first."""
+    ell = frozenset({(x, 0, 0) for x in range(5)} | {(0, y, 0) for y in range(1, 4)})
+    poses, left = tile(ell)
+    assert not left and sorted(_cells(poses)) == sorted(ell)
+
+
+def test_a_large_goal_tiles_without_recursion():
+    """A plate of 20,000 cells (issue: 2,000 cells overflowed the recursive search's stack)."""
+    plate = frozenset((x, 0, z) for x in range(1000) for z in range(20))
+    poses, left = tile(plate)
+    assert not left and len(poses) == 5000 and len(set(_cells(poses))) == len(plate)
+
+
+def test_cells_under_a_goal_pose_are_not_tiled_again(tmp_path):
+    path = tmp_path / "both.yaml"
+    path.write_text("grid: [12, 6, 4]\nrobots: 6\napertures: [{at: [0, 0, 1], axis: x}]\n"
+                    "goal: {robots: [{at: [5, 2, 0], axis: x}],\n"
+                    "       occupied: [[5, 2, 0], [6, 2, 0], [7, 2, 0], [8, 2, 0], [9, 2, 0],\n"
+                    "                  [5, 3, 0], [6, 3, 0], [7, 3, 0], [8, 3, 0]]}\n")
+    guided = tiled(inchworm.load(path, PACKS).problem)
+    assert guided is not None
+    assert set(guided.goal.poses) == {Pose((5, 2, 0), 0), Pose((5, 3, 0), 0)}
+    assert guided.goal.occupied == ((9, 2, 0),)
+
+
 def test_the_tiled_problem_keeps_what_the_goal_asks(tmp_path):
     task = inchworm.load(write(cube(12, 2, "cells"), tmp_path), PACKS)
     guided = tiled(task.problem)

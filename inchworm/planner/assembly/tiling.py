@@ -11,62 +11,92 @@ as given (docs/assembly.md, "Cells tiled by poses").
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
 from inchworm.model.problem import Problem
 
-TILING_BUDGET = 2_000  # steps of the exact-cover search before it settles for the best partial tiling met
-MAX_CELLS = 2_000  # goals of more cells are planned as cells (the search recurses once per pose)
+TILING_BUDGET = 2_000  # decisions of the exact-cover search, backtracking included, before it settles
 
 
-def _lines(cell: Cell, cells: frozenset[Cell]) -> list[Pose]:
-    """The poses over ``cell`` whose four cells are all goal cells: horizontal first, lowest origin first."""
-    found = []
-    for axis in (0, 1, 2):
-        for k in range(ROBOT_LENGTH):
-            origin = list(cell)
-            origin[axis] -= k
-            pose = Pose((origin[0], origin[1], origin[2]), axis)
-            if all(c in cells for c in pose.cells()):
-                found.append(pose)
-    return found
+@dataclass
+class _Choice:
+    """One decision of the search: the lowest cell left (at ``position`` in the order), the runs of four
+    that start there, and which of them is taken (None: the cell is left over)."""
+
+    position: int
+    runs: list[Pose | None]
+    taken: int = 0
 
 
 def tile(cells: frozenset[Cell], budget: int = TILING_BUDGET) -> tuple[list[Pose], frozenset[Cell]]:
-    """Poses covering ``cells`` without overlap, and the cells left over: the first tiling found of every
-    cell some run of four goal cells covers, within ``budget`` steps; else the best partial one met."""
+    """Poses covering ``cells`` without overlap, and the cells left over: an exact tiling when the search
+    finds one within ``budget`` decisions, else the tiling met that leaves the fewest.
+
+    Cells are decided lowest first (z, then y, then x). A run of four goal cells over the lowest cell
+    left must start at it (any other run holds a lower cell, already decided), so a decision weighs at
+    most three runs, along x, y, then z; a cell no run starts at is left over. The search backtracks
+    with an explicit stack, so goals of any size are tiled in time linear in their cells when no
+    backtracking is needed.
+    """
+    order = sorted(cells, key=lambda c: (c[2], c[1], c[0]))
+    left = set(cells)
+    chosen: list[Pose] = []
+    skipped: list[Cell] = []
     best: tuple[list[Pose], frozenset[Cell]] = ([], cells)
-    steps = 0
+    stack: list[_Choice] = []
+    position, decisions = 0, 0
 
-    def cover(left: frozenset[Cell], chosen: list[Pose], skipped: frozenset[Cell]) -> bool:
-        nonlocal best, steps
-        if len(left) + len(skipped) < len(best[1]):
-            best = (list(chosen), left | skipped)
-        steps += 1
-        if not left or steps > budget:
-            return not left
-        lines = {c: _lines(c, left) for c in left}
-        cell = min(left, key=lambda c: (len(lines[c]), c[2], c))  # the most constrained cell first
-        if not lines[cell]:
-            return cover(left - {cell}, chosen, skipped | {cell})
-        return any(cover(left - frozenset(pose.cells()), [*chosen, pose], skipped) for pose in lines[cell])
+    def apply(choice: _Choice, sign: int) -> None:
+        run = choice.runs[choice.taken]
+        covered = run.cells() if run is not None else (order[choice.position],)
+        if sign > 0:
+            left.difference_update(covered)
+            chosen.append(run) if run is not None else skipped.append(covered[0])
+        else:
+            left.update(covered)
+            chosen.pop() if run is not None else skipped.pop()
 
-    cover(cells, [], frozenset())
-    return best
+    while True:
+        while position < len(order) and order[position] not in left:
+            position += 1
+        if position == len(order) or len(skipped) >= len(best[1]):
+            if position == len(order) and len(skipped) < len(best[1]):
+                best = (list(chosen), frozenset(skipped))
+            if not best[1] or decisions >= budget:
+                return best
+            while stack:  # back to the latest decision with a run not yet tried
+                choice = stack[-1]
+                apply(choice, -1)
+                choice.taken += 1
+                if choice.taken < len(choice.runs):
+                    apply(choice, 1)
+                    position = choice.position
+                    break
+                stack.pop()
+            else:
+                return best
+            continue
+        cell = order[position]
+        runs: list[Pose | None] = [pose for pose in (Pose(cell, axis) for axis in range(3))
+                                   if all(c in left for c in pose.cells())]
+        stack.append(_Choice(position, runs or [None]))
+        apply(stack[-1], 1)
+        decisions += 1
 
 
 def tiled(problem: Problem) -> Problem | None:
     """``problem`` with its occupied cells replaced by the poses of a tiling (and the cells it leaves);
-    None when no pose can be cut from them."""
-    cells = frozenset(problem.goal.occupied)
-    if not ROBOT_LENGTH <= len(cells) <= MAX_CELLS:
+    None when no pose can be cut from them. Cells the goal's own poses cover are not tiled again (nor kept:
+    those poses hold them)."""
+    posed = {c for pose in problem.goal.poses for c in pose.cells()}
+    cells = frozenset(problem.goal.occupied) - posed
+    if len(cells) < ROBOT_LENGTH:
         return None
-    poses, left = tile(cells)
+    poses, _ = tile(cells)
     if not poses:
         return None
-    taken = set(problem.goal.poses)
-    poses = [p for p in poses if p not in taken]
-    goal = replace(problem.goal, occupied=tuple(c for c in problem.goal.occupied if c in left),
+    covered = posed | {c for pose in poses for c in pose.cells()}
+    goal = replace(problem.goal, occupied=tuple(c for c in problem.goal.occupied if c not in covered),
                    poses=problem.goal.poses + tuple(poses))
     return replace(problem, goal=goal)
