@@ -42,11 +42,12 @@ def run_one(problem: str, actions: list[str], planner: str, search: str, limit: 
 
 
 def plan_once(problem: str, actions: list[str], planner: str, search: str, limit: float):
-    """``run_one``'s row, and the plan result or the error the planner raised."""
+    """``run_one``'s row, the plan result or the error the planner raised, and the loaded task (None when
+    loading failed)."""
     import inchworm
 
     start = time.monotonic()
-    answer = None
+    answer = task = None
     try:
         task = inchworm.load(problem, actions)
         answer = task.plan(planner=planner, search=search, via="fdr", time_limit=limit)
@@ -60,15 +61,17 @@ def plan_once(problem: str, actions: list[str], planner: str, search: str, limit
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     return {"outcome": outcome, "length": length, "seconds": round(time.monotonic() - start, 2),
-            "peak_mb": round(max(own, children), 1)}, answer
+            "peak_mb": round(max(own, children), 1)}, answer, task
 
 
-def measure(task: BenchTask, path: Path, run: str, limit: float) -> dict:
+def measure(task: BenchTask, path: Path, run: str, limit: float, script: str = __file__, grace: float = 120) -> dict:
+    """One (task, run) in a fresh interpreter: ``script --one ...`` prints its row; ``grace`` seconds past the
+    limit before the child counts as stuck."""
     planner, search = RUNS[run]
-    command = [sys.executable, __file__, "--one", str(path), planner, search, str(limit), *task.actions]
+    command = [sys.executable, script, "--one", str(path), planner, search, str(limit), *task.actions]
     start = time.monotonic()
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=limit + 120)
+        done = subprocess.run(command, capture_output=True, text=True, timeout=limit + grace)
         row = json.loads(done.stdout.strip().splitlines()[-1])
     except (subprocess.TimeoutExpired, IndexError, json.JSONDecodeError):
         row = {"outcome": "limit", "length": None, "seconds": round(time.monotonic() - start, 2), "peak_mb": None}

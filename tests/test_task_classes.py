@@ -72,6 +72,7 @@ def test_the_generality_benchmark_checks_plans_with_val_and_unified_planning(tmp
     path = write(BenchTask("near", "test", 8, {"grid": [8, 4, 4], "robots": 3,
                                                  "apertures": [{"at": [0, 1, 1], "axis": "x"}],
                                                  "goal": {"reach": [6, 1, 0]}}), tmp_path)
-    labels = list(inchworm.load(path, PACKS).plan(planner="assembly", time_limit=60).labels)
-    assert independent_checks(str(path), list(PACKS), labels) == "ok"
-    assert independent_checks(str(path), list(PACKS), labels[1:]) == "VAL rejects it"
+    task = inchworm.load(path, PACKS)
+    labels = list(task.plan(planner="assembly", time_limit=60).labels)
+    assert independent_checks(task, labels) == "ok"
+    assert independent_checks(task, labels[1:]) == "VAL rejects it"
