@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from inchworm.model.geometry import Pose, pose_of
+
 # The pinwheel cube of examples/cube.yaml: 12 canonical poses around a 5 x 5 x 6 box.
 CUBE_POSES = [
     ((0, 0, 0), "x"), ((4, 0, 0), "y"), ((1, 4, 0), "x"), ((0, 1, 0), "y"),
@@ -74,13 +76,10 @@ class Symmetry:
         return [int(v) for v in np.rint(self.points(np.array([cell]), size)[0])]
 
     def pose(self, pose: dict, size: list[int]) -> dict:
-        """A pose ``{at, axis}`` as the four cells it covers, moved, named again from its lowest cell."""
-        axis = AXIS[pose["axis"]]
-        cells = np.array([[pose["at"][i] + (k if i == axis else 0) for i in range(3)] for k in range(4)])
-        moved = self.points(cells, size)
-        spread = moved.max(axis=0) - moved.min(axis=0)
-        moved_axis = "xyz"[int(np.argmax(spread))]
-        return dict(pose, at=[int(v) for v in np.rint(moved.min(axis=0))], axis=moved_axis)
+        """A pose ``{at, axis}`` as the four cells it covers, moved, named again canonically (``pose_of``)."""
+        cells = Pose(tuple(pose["at"]), AXIS[pose["axis"]]).cells()
+        moved = pose_of([tuple(int(v) for v in c) for c in np.rint(self.points(np.array(cells), size))])
+        return dict(pose, at=list(moved.origin), axis="xyz"[moved.axis])
 
     def box(self, box: dict, size: list[int]) -> dict:
         corners = self.points(np.array([box["min"], box["max"]]), size)
