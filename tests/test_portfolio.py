@@ -80,6 +80,17 @@ def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monk
     assert task.validate(result).ok
 
 
+@pytest.mark.fd
+def test_without_improve_the_first_plan_is_taken_and_the_other_planner_stopped(tmp_path, monkeypatch,
+                                                                                no_process_left):
+    """As repair plans: no wait for a shorter plan, however long the wait after a first plan would be."""
+    task = _load(FLOOR, tmp_path)
+    monkeypatch.setattr(portfolio, "WAIT_MIN_SECONDS", 600.0)
+    result = task.plan(time_limit=300, improve=False)
+    assert " was stopped after " in result.detail, result.detail
+    assert task.validate(result).ok
+
+
 @pytest.mark.slow
 @pytest.mark.fd
 def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_left):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from itertools import product
@@ -157,13 +156,15 @@ def box(low: Cell, high: Cell) -> list[Cell]:
 def unpowered_bar(anchors: Collection[Cell], bars: Sequence[Sequence[Cell]]) -> int | None:
     """The index of the first bar with no chain of face-adjacent connectors to an anchor (a powered rail), or None."""
     owner = {cell: k for k, bar in enumerate(bars) for cell in bar}
-    queue = deque(k for k, bar in enumerate(bars) if any(n in anchors for c in bar for n in neighbours(c)))
+    offsets = [d.vector for d in DIRECTIONS]
+    touching = [[(x + dx, y + dy, z + dz) for x, y, z in bar for dx, dy, dz in offsets] for bar in bars]
+    anchored = anchors if isinstance(anchors, (set, frozenset)) else set(anchors)
+    queue = [k for k, near in enumerate(touching) if not anchored.isdisjoint(near)]
     powered = set(queue)
     while queue:
-        for cell in bars[queue.popleft()]:
-            for n in neighbours(cell):
-                other = owner.get(n)
-                if other is not None and other not in powered:
-                    powered.add(other)
-                    queue.append(other)
+        for n in touching[queue.pop()]:
+            other = owner.get(n)
+            if other is not None and other not in powered:
+                powered.add(other)
+                queue.append(other)
     return next((k for k in range(len(bars)) if k not in powered), None)

@@ -10,7 +10,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from inchworm.errors import InputError, NoPlanError, Position
+from inchworm.planner import children
 from inchworm.planner.base import DEFAULT_PLANNER, Found, Planner, PlanOptions
+from inchworm.planner.children import Child
 from inchworm.planner.fast_downward import SEARCHES, configuration
 
 if TYPE_CHECKING:
@@ -66,18 +68,26 @@ def refuse_unreachable(task: CompiledTask, options: PlanOptions) -> None:
     It runs in a forked child: the planners' children, forked next, must not inherit the heap its arrays
     leave behind (it would count against their memory limit, or hide it). On a site the relaxation starts
     from the transit robots too, so it stays sound (docs/assembly.md)."""
-    from inchworm.compiler.reach import unreachable_reason
-    from inchworm.planner import children
-
-    child = children.start(lambda: unreachable_reason(task.problem, task.specs, options.remaining()))
-    try:
-        reason = child.reader.recv()
-    except EOFError:  # the child died (out of memory...): nothing proven
-        reason = None
-    finally:
-        children.stop(child)
+    reason = proof_reason(start_proof(task, options))
     if reason is not None:
         raise NoPlanError(reason)
+
+
+def start_proof(task: CompiledTask, options: PlanOptions) -> Child:
+    """The relaxation's proof that a goal part never holds, started in a forked child; ``proof_reason`` reads it."""
+    from inchworm.compiler.reach import unreachable_reason
+
+    return children.start(lambda: unreachable_reason(task.problem, task.specs, options.remaining()))
+
+
+def proof_reason(child: Child) -> str | None:
+    """The reason the child of ``start_proof`` proved (waiting for it), None when it proved nothing; stops it."""
+    try:
+        return child.reader.recv()
+    except EOFError:  # the child died (out of memory...): nothing proven
+        return None
+    finally:
+        children.stop(child)
 
 
 __all__ = ["DEFAULT_PLANNER", "PLANNERS", "SEARCHES", "Found", "PlanOptions", "find_plan"]

@@ -4,7 +4,8 @@ Both start at once. With two or more usable cores (``os.sched_getaffinity``) the
 side; on one core they take turns of ``SLICE_SECONDS``, the waiting one stopped (SIGSTOP, its
 process groups included) until its turn (SIGCONT). The first plan is kept. The other planner
 then gets ``WAIT_SHARE`` times the time the first plan took, at least ``WAIT_MIN_SECONDS`` and
-never past the time limit, to find a shorter one; the shorter plan is returned. When both fail,
+never past the time limit, to find a shorter one; the shorter plan is returned (with
+``improve=False``, as repair plans, the first plan is). When both fail,
 a proof from either (Fast Downward's exhausted complete search) is the answer "no plan";
 otherwise the limit is. Decisions and measurements: docs/assembly.md.
 """
@@ -132,7 +133,7 @@ def plan_portfolio(task: CompiledTask, options: PlanOptions) -> Found:
             runs.append(Run(name, children.start(lambda name=name: _plan_in_child(name, task, options), out_of_memory)))
             if one_core and name == "fd":
                 children.pause(runs[-1].child)  # the assembly planner takes the first turn
-        _supervise(runs, start, deadline, one_core, options.memory_limit, progress)
+        _supervise(runs, start, deadline, one_core, options.memory_limit, progress, options.improve)
         for run in runs:
             if run.answer is None:
                 run.seconds = time.monotonic() - start
@@ -144,10 +145,11 @@ def plan_portfolio(task: CompiledTask, options: PlanOptions) -> Found:
 
 
 def _supervise(runs: list[Run], start: float, deadline: float | None, one_core: bool, memory_limit: int | None,
-               progress: Progress) -> None:
-    """Collect reports until both are in, a proof of no plan arrives, or the wait or the limit ends."""
+               progress: Progress, improve: bool = True) -> None:
+    """Collect reports until both are in, a proof of no plan arrives, or the wait or the limit ends (without
+    ``improve``, at the first plan)."""
     while any(r.answer is None for r in runs) and not _proven(runs):
-        until = _until(runs, start, deadline)
+        until = _until(runs, start, deadline, improve)
         now = time.monotonic()
         if until is not None and now >= until:
             if not any(r.plan for r in runs):  # stopping at the limit themselves: an anytime plan may come
@@ -180,12 +182,13 @@ def _collect(runs: list[Run], start: float, until: float) -> None:
             children.resume(alone[0].child)  # the other is done: no more turns
 
 
-def _until(runs: list[Run], start: float, deadline: float | None) -> float | None:
-    """When the supervisor stops waiting: the limit, or the end of the wait after the first plan."""
+def _until(runs: list[Run], start: float, deadline: float | None, improve: bool = True) -> float | None:
+    """When the supervisor stops waiting: the limit, or the end of the wait after the first plan (at once
+    without ``improve``)."""
     first = min((r.seconds for r in runs if r.plan), default=None)
     if first is None:
         return deadline
-    wait_end = start + first + max(WAIT_MIN_SECONDS, WAIT_SHARE * first)
+    wait_end = start + first + (max(WAIT_MIN_SECONDS, WAIT_SHARE * first) if improve else 0.0)
     return wait_end if deadline is None else min(deadline, wait_end)
 
 

@@ -8,7 +8,9 @@ that robot's steps. The robots dropped leave their places in the build empty: ea
 **redelivered**, in the plan's order, by a robot still in transit or a new one from
 outside, along a shortest transit path to the same cells. When a place cannot be reached
 that way, the planner completes the build from the state the kept steps leave, and when
-that fails, it plans from the site itself (nothing kept). docs/repair.md.
+that fails, it plans from the site itself (nothing kept). The planner runs in a forked
+child beside the relaxation's proof: a plan or a proof of no plan, whichever comes first,
+settles the repair. docs/repair.md.
 """
 
 from __future__ import annotations
@@ -16,19 +18,22 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from multiprocessing.connection import wait
 
 from inchworm.compiler.naming import name_steps
 from inchworm.compiler.task import CompiledTask
-from inchworm.errors import InputError, LimitError, NoPlanError, PlanRejected, Position
+from inchworm.errors import InchwormError, InputError, LimitError, NoPlanError, PlanRejected, Position
 from inchworm.model.geometry import Cell, Pose, parse_cell, pose_of
 from inchworm.model.grounding import GroundAction, build_schemas, canonical_schemas
 from inchworm.model.problem import Problem, site_conflict
 from inchworm.model.site import site_after
 from inchworm.model.state import State, Step, StepError, cell_text, goal_reached, initial_state, successor
-from inchworm.planner import find_plan, refuse_unreachable
+from inchworm.planner import children, find_plan, start_proof
 from inchworm.planner.assembly.transit import Moves, applies, carrying, lifted, paths_from, shortest_paths
-from inchworm.planner.base import PlanOptions
-from inchworm.simulator.lattice import Replay, replay
+from inchworm.planner.base import Found, PlanOptions
+from inchworm.planner.children import Child
+from inchworm.planner.portfolio import Failure
+from inchworm.simulator.lattice import replay
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,7 @@ class Repair:
 
 KEPT_SHARE = 0.5  # of the time left: planning on from the kept steps, before planning from the site itself
 KEPT_SECONDS = 30.0  # the same without a time limit
+RACE_GRACE_SECONDS = 2.0  # past the limit, how long the planner's child gets to report
 
 
 def _where(option: str) -> Position:
@@ -284,48 +290,118 @@ def _placing(moves: Moves, cells: tuple[Cell, ...]) -> list[GroundAction]:
     return found
 
 
+@dataclass(frozen=True)
+class Rest:
+    """The rest of a build as it crosses the pipe from the planner's child: its steps' labels, and whether the
+    kept steps come before them (else they start from the site itself)."""
+
+    after_kept: bool
+    labels: tuple[str, ...]
+    planner: str
+    detail: str
+
+    @staticmethod
+    def of(after_kept: bool, found: Found) -> Rest:
+        return Rest(after_kept, tuple(s.label for s in found.steps), found.planner, found.detail)
+
+
+def _rest(after_kept: CompiledTask | None, at_site: CompiledTask, options: PlanOptions) -> Rest | Failure:
+    """The rest of the build, planned from where the kept steps leave the site (in a share of the time), else
+    from the site itself."""
+    try:
+        if after_kept is not None:
+            left = options.remaining()
+            share = KEPT_SHARE * left if left is not None else KEPT_SECONDS
+            try:
+                found = find_plan(after_kept, replace(options, time_limit=max(1.0, share), started=time.monotonic()),
+                                  precheck=False)
+                return Rest.of(True, found)
+            except (NoPlanError, LimitError):
+                pass  # the kept steps may have built round the gap: plan from the site itself
+        found = find_plan(at_site, options, precheck=False)
+        return Rest.of(False, found)
+    except InchwormError as error:
+        return Failure.of(error)
+
+
+def _race(planning: Child, proof: Child, options: PlanOptions) -> Rest | Failure | str:
+    """The planner's answer or the relaxation's reason (a str), whichever settles the repair first.
+
+    A plan ends the race at once; so does a proof of no plan. When the planner fails, the proof is awaited."""
+    pending = {planning.reader: "planning", proof.reader: "proof"}
+    planned: Rest | Failure | None = None
+    left = options.remaining()
+    until = None if left is None else time.monotonic() + left + RACE_GRACE_SECONDS
+    try:
+        while pending:
+            timeout = None if until is None else max(0.0, until - time.monotonic())
+            ready = wait(list(pending), timeout)
+            if not ready:
+                break
+            for reader in ready:
+                which = pending.pop(reader)
+                try:
+                    value = reader.recv()
+                except (EOFError, OSError):
+                    value = None if which == "proof" else Failure("error", "the planner's process ended "
+                                                                            f"without a report ({children.ending(planning)})")
+                if which == "proof" and value is not None:
+                    return value
+                if which == "planning":
+                    planned = value
+                    if not isinstance(value, Failure):
+                        return value
+        return planned if planned is not None else Failure("limit", "the time limit struck")
+    finally:
+        children.stop(planning)
+        children.stop(proof)
+
+
 def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, options: PlanOptions) -> Repair:
-    """Apply the faults after step ``at`` and plan the rest of the build; raises NoPlanError with the reason."""
+    """Apply the faults after step ``at`` and plan the rest of the build; raises NoPlanError with the reason.
+
+    What the plan's own steps and redelivery cannot finish, the planner plans in a forked child while the
+    relaxation's proof runs in another: a plan or a proof of no plan, whichever comes first, settles it."""
     start = time.monotonic()
     options = replace(options, started=options.started or start, pipeline=False, improve=False)  # the first plan
     site, _, failed, jammed = site_with_faults(task, steps, at, faults)
     conflict = site_conflict(site)
     if conflict is not None:
         raise NoPlanError(f"no repair: after the faults, {conflict}")
+    at_site = replace(task, problem=site)
+    proof = start_proof(at_site, options)
     try:
-        refuse_unreachable(replace(task, problem=site), options)
-    except NoPlanError as error:
-        raise NoPlanError(f"no repair after step {at}: {error}") from None
-    kept = keep_steps(task, steps, at, site)
+        kept = keep_steps(task, steps, at, site)
 
-    def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "",
-             checked: Replay | None = None) -> Repair:
-        plan = tuple(prefix) + tuple(more)
-        checked = checked or replay(site, list(plan))
-        if not checked.ok:
-            raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({planner or 'kept steps'})")
-        return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(more),
-                      time.monotonic() - start, planner, detail)
+        def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "") -> Repair:
+            plan = tuple(prefix) + tuple(more)
+            checked = replay(site, list(plan))
+            if not checked.ok:
+                raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({planner or 'kept steps'})")
+            return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(more),
+                          time.monotonic() - start, planner, detail)
 
-    if goal_reached(site, kept.states[-1]):
-        return done(kept.steps, (), "")
-    if kept.places:
-        more = redeliver(task, site, kept.states[-1], kept.places)
-        checked = None if more is None else replay(site, list(kept.steps) + more)
-        if checked is not None and checked.ok:  # else a place was filled but the goal still wants more
-            return done(kept.steps, more, "redelivery",
-                        f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s", checked)
-    if kept.steps:  # the rest from where the kept steps leave the site, in at most a share of the time
-        left = options.remaining()
-        share = KEPT_SHARE * left if left is not None else KEPT_SECONDS
-        try:
-            found = find_plan(replace(task, problem=site_after(site, kept.states[-1], path=site.path)),
-                              replace(options, time_limit=max(1.0, share), started=time.monotonic()), precheck=False)
-            return done(kept.steps, found.steps, found.planner, found.detail)
-        except (NoPlanError, LimitError):
-            pass  # the kept steps may have built round the gap: plan from the site itself
-    try:
-        found = find_plan(replace(task, problem=site), options, precheck=False)
-    except NoPlanError as error:
-        raise NoPlanError(f"no repair after step {at}: {error}", error.proof) from None
-    return done((), found.steps, found.planner, found.detail)
+        if goal_reached(site, kept.states[-1]):
+            return done(kept.steps, (), "")
+        if kept.places:
+            more = redeliver(task, site, kept.states[-1], kept.places)
+            if more is not None and replay(site, list(kept.steps) + more).ok:  # else the goal still wants more
+                return done(kept.steps, more, "redelivery",
+                            f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s")
+        after_kept = replace(task, problem=site_after(site, kept.states[-1], path=site.path)) if kept.steps else None
+        planning = children.start(lambda: _rest(after_kept, at_site, options),
+                                  Failure("limit", "out of memory"))
+    except BaseException:
+        children.stop(proof)
+        raise
+    answer = _race(planning, proof, options)
+    if isinstance(answer, str):
+        raise NoPlanError(f"no repair after step {at}: {answer}")
+    if isinstance(answer, Failure):
+        error = answer.error() if answer.kind in ("refused", "error") else (
+            NoPlanError(answer.message, answer.proof) if answer.kind == "no plan" else LimitError(answer.message))
+        if isinstance(error, NoPlanError):
+            raise NoPlanError(f"no repair after step {at}: {error}", error.proof) from None
+        raise error
+    more = [task.reader().step(label, Position("<repair plan>", n, 1)) for n, label in enumerate(answer.labels, 1)]
+    return done(kept.steps if answer.after_kept else (), more, answer.planner, answer.detail)

@@ -23,6 +23,7 @@ POSE_WEIGHT = 1.0  # robots a pose part needs
 CELL_WEIGHT = 1.0 / ROBOT_LENGTH  # a robot covers up to four goal cells
 CHAIN_BUDGET = 60_000  # poses the scaffold search behind the goal may label
 GROUP_CHAIN_BUDGET = 20_000  # the same behind one goal group (a focused search that failed without it)
+CHAIN_SLACK = 3  # layers labelled past the first that reaches the start's structure or rails
 
 
 @dataclass(frozen=True)
@@ -206,6 +207,10 @@ def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: i
     of the rails) as supported, and its rider, swept and final cells lie in the grid clear
     of obstacles and rails: a relaxation (supports may span two robots, and robots may
     overlap along the chain) that only guides the search. Vectorised over each layer.
+
+    It stops ``CHAIN_SLACK`` layers after the first that holds the rails or a robot of the start's
+    structure: the search reads a structure's chain as the least over its robots and the rails,
+    so longer chains only tell one far placement from another.
     """
     templates = tuple(_carrying(moves, axis) for axis in range(3))
     reach = max([int(np.abs(np.concatenate([t.body, t.gripped])).max(initial=0)) for ts in templates for t in ts]
@@ -213,11 +218,13 @@ def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: i
     search = _ChainSearch(_Padded.of(problem, reach), templates, np.full((3,) + problem.size, -1, dtype=np.int32))
     layer = np.array([list(p.origin) + [p.axis] for p in _target_poses(parts) if problem.inside(p.origin)],
                      dtype=np.int64).reshape(-1, 4)
-    depth, labelled = 0, 0
-    while len(layer) and labelled < budget:
+    start = np.array([list(p.origin) + [p.axis] for p in problem.structure], dtype=np.int64).reshape(-1, 4)
+    depth, labelled, reached = 0, 0, None
+    while len(layer) and labelled < budget and (reached is None or depth <= reached + CHAIN_SLACK):
         layer = np.concatenate([search.carriers_of(layer[layer[:, 3] == a, :3], a, depth) for a in range(3)])
         labelled += len(layer)
         depth += 1
+        reached = search.reached(start) if reached is None else reached
     return search.chains(depth if len(layer) else FAR)
 
 
@@ -306,6 +313,12 @@ class _ChainSearch:
         found = found[self.seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] < 0]
         self.seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] = depth
         return found
+
+    def reached(self, poses: np.ndarray) -> int | None:
+        """The least depth labelled at the rails or at one of ``poses`` (origin, axis rows), or None."""
+        depths = self.seen[poses[:, 3], poses[:, 0], poses[:, 1], poses[:, 2]] if len(poses) else np.zeros(0)
+        found = [int(d) for d in depths if d >= 0] + ([] if self.rails is None else [self.rails])
+        return min(found, default=None)
 
     def chains(self, horizon: int) -> Chains:
         length: dict[Pose | None, int] = {} if self.rails is None else {None: self.rails}

@@ -1,0 +1,40 @@
+"""The scaffold chains behind the goal (planner/assembly/goals.py): where the backward search may stop early."""
+
+from __future__ import annotations
+
+import random
+import sys
+from pathlib import Path
+
+import inchworm
+from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.planner.assembly import goals
+from inchworm.planner.assembly.transit import Moves
+from inchworm.planner.repair import Faults, site_with_faults
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+
+from assembly_tasks import high, write  # noqa: E402
+
+
+def _chains(task, monkeypatch, slack: int) -> goals.Chains:
+    monkeypatch.setattr(goals, "CHAIN_SLACK", slack)
+    problem = task.problem
+    moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
+    return goals.chains_to(problem, moves, goals.goal_parts(problem))
+
+
+def test_on_a_site_the_chains_stop_near_its_structure_and_keep_every_label(tmp_path, monkeypatch):
+    build = high(30, random.Random(7))
+    task = inchworm.load(write(build, tmp_path), build.actions)
+    result = task.plan(planner="assembly", time_limit=60)
+    k = result.length - 5
+    moving = [r.name for r in result.states[k].robots if not r.structure]
+    site = task.at_site(site_with_faults(task, list(result.steps), k, Faults(fail=tuple(moving[:1])))[0])
+    assert site.problem.structure, "the site stands on the structure built"
+    full, early = _chains(site, monkeypatch, 10_000), _chains(site, monkeypatch, 3)
+    start = [None] + list(site.problem.structure)
+    assert early.gap(start) == full.gap(start) <= 2, "the structure reaches the goal: its chain is as long either way"
+    assert early.horizon <= early.gap(start) + 4 < full.horizon
+    assert len(early.length) < len(full.length) / 3
+    assert all(full.length[pose] == depth for pose, depth in early.length.items())
