@@ -18,10 +18,13 @@ on the site file, as a user would today: the assembly planner's search for a sho
 its re-timing included) and ``first`` (the site planned with the first plan found, as repair
 plans: where repair's speed comes from its own work and where from skipping the search for
 a shorter plan). An answer is a plan the simulator accepts from the site, or a "no plan"
-backed by the relaxation's proof.
+backed by the relaxation's proof. ``--planner auto`` plans the sites as the commands do by
+default (Fast Downward beside the assembly planner; ``scratch`` then waits for the second
+plan as ``plan`` does).
 
     python benchmarks/repair.py                 # all builds, 3 faults of each kind per build
     python benchmarks/repair.py --quick         # three builds, one fault of each kind
+    python benchmarks/repair.py --per-kind 1 --limit 30 --planner auto --output benchmarks/results/repair-auto.csv
 """
 
 from __future__ import annotations
@@ -110,7 +113,8 @@ def answered(row: dict) -> bool:
     return row["outcome"] in ("plan", "no plan (proof)")
 
 
-def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rng: random.Random) -> list[dict]:
+def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rng: random.Random,
+               planner: str = "assembly") -> list[dict]:
     path = write(task, directory)
     loaded = inchworm.load(path, task.actions)
     started = time.monotonic()
@@ -132,17 +136,17 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
             fixed: dict = {}
 
             def repair():
-                done = loaded.repair(result, at=k, fail=faults.fail, jam=faults.jam, planner="assembly",
+                done = loaded.repair(result, at=k, fail=faults.fail, jam=faults.jam, planner=planner,
                                      time_limit=limit)
                 assert loaded.at_site(done.site).validate(done.steps).ok
                 fixed["kept"], fixed["replanned"] = done.kept, done.replanned
                 return done.steps
 
             def scratch():
-                return loaded.at_site(site).plan(planner="assembly", time_limit=limit).steps
+                return loaded.at_site(site).plan(planner=planner, time_limit=limit).steps
 
             def first():
-                return loaded.at_site(site).plan(planner="assembly", time_limit=limit, improve=False,
+                return loaded.at_site(site).plan(planner=planner, time_limit=limit, improve=False,
                                                  pipeline=False).steps
 
             mine, theirs, quick = answer(repair), answer(scratch), answer(first)
@@ -197,6 +201,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-kind", type=int, default=None, help="faults of each kind per build (default 3)")
     parser.add_argument("--limit", type=float, default=60.0, help="wall-clock seconds per planning call")
     parser.add_argument("--seed", type=int, default=19)
+    parser.add_argument("--planner", choices=("assembly", "auto"), default="assembly",
+                        help="who plans the sites, in all three runs (the builds to break: the assembly planner)")
     parser.add_argument("--output", default=None, help="CSV path (default benchmarks/results/repair[-quick].csv)")
     args = parser.parse_args(argv)
     per_kind = args.per_kind or (1 if args.quick else 3)
@@ -206,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[dict] = []
     for task in builds(args.quick):
         for variant in (task, with_second_aperture(task)):
-            rows += run_faults(variant, directory, per_kind, args.limit, rng)
+            rows += run_faults(variant, directory, per_kind, args.limit, rng, args.planner)
     output = Path(args.output) if args.output else RESULTS / ("repair-quick.csv" if args.quick else "repair.csv")
     with output.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

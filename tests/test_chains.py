@@ -6,6 +6,8 @@ import random
 import sys
 from pathlib import Path
 
+import numpy as np
+
 import inchworm
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.planner.assembly import goals
@@ -36,5 +38,13 @@ def test_on_a_site_the_chains_stop_near_its_structure_and_keep_every_label(tmp_p
     start = [None] + list(site.problem.structure)
     assert early.gap(start) == full.gap(start) <= 2, "the structure reaches the goal: its chain is as long either way"
     assert early.horizon <= early.gap(start) + 4 < full.horizon
-    assert len(early.length) < len(full.length) / 3
-    assert all(full.length[pose] == depth for pose, depth in early.length.items())
+    kept, every = early.labelled(), full.labelled()
+    assert len(kept) < len(every) / 3
+    assert all(every[pose] == depth for pose, depth in kept.items())
+
+
+def test_one_of_each_keeps_every_value_once():
+    rng = np.random.default_rng(3)
+    flat = rng.integers(0, 50, size=400)
+    picked = flat[goals.one_of_each(flat, np.zeros(50, dtype=np.int64))]
+    assert sorted(picked.tolist()) == sorted(set(flat.tolist()))

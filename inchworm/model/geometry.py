@@ -123,8 +123,9 @@ class Pose:
     axis: int
 
     def cells(self) -> tuple[Cell, ...]:
-        step = Direction(self.axis, 1).vector
-        return tuple(add(self.origin, tuple(k * s for s in step)) for k in range(ROBOT_LENGTH))
+        x, y, z = self.origin
+        dx, dy, dz = int(self.axis == 0), int(self.axis == 1), int(self.axis == 2)
+        return tuple((x + k * dx, y + k * dy, z + k * dz) for k in range(ROBOT_LENGTH))
 
     def __str__(self) -> str:
         x, y, z = self.origin
@@ -143,10 +144,11 @@ def is_bar(cells: tuple[Cell, ...]) -> bool:
     """True when the cells are four consecutive connectors along one axis, in order."""
     if len(cells) != ROBOT_LENGTH:
         return False
-    step = sub(cells[1], cells[0])
-    if sorted(abs(s) for s in step) != [0, 0, 1]:
+    (x, y, z), (x1, y1, z1) = cells[0], cells[1]
+    dx, dy, dz = x1 - x, y1 - y, z1 - z
+    if abs(dx) + abs(dy) + abs(dz) != 1:
         return False
-    return all(sub(cells[k + 1], cells[k]) == step for k in range(ROBOT_LENGTH - 1))
+    return all(tuple(cells[k]) == (x + k * dx, y + k * dy, z + k * dz) for k in range(2, ROBOT_LENGTH))
 
 
 def box(low: Cell, high: Cell) -> list[Cell]:

@@ -85,7 +85,9 @@ class Problem:
     physics: Overrides = field(default=(), compare=False)  # what ``physics:`` sets (dsl/physics.py)
 
     def inside(self, cell: Cell) -> bool:
-        return all(0 <= cell[i] < self.size[i] for i in range(3))
+        x, y, z = cell
+        sx, sy, sz = self.size
+        return 0 <= x < sx and 0 <= y < sy and 0 <= z < sz
 
     def forbidden(self, cell: Cell) -> str:
         """Why no robot may ever stand on ``cell`` whatever the robots do, or '' when one may."""

@@ -354,7 +354,7 @@ def _race(planning: Child, proof: Child, options: PlanOptions) -> Rest | Failure
         return planned if planned is not None else Failure("limit", "the time limit struck")
     finally:
         children.stop(planning)
-        children.stop(proof)
+        children.stop(proof, grace=0.0)  # it holds nothing to clean up: killed at once
 
 
 def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, options: PlanOptions) -> Repair:
@@ -392,7 +392,7 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
         planning = children.start(lambda: _rest(after_kept, at_site, options),
                                   Failure("limit", "out of memory"))
     except BaseException:
-        children.stop(proof)
+        children.stop(proof, grace=0.0)  # it holds nothing to clean up: killed at once
         raise
     answer = _race(planning, proof, options)
     if isinstance(answer, str):

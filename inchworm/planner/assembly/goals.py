@@ -85,6 +85,7 @@ def distance_field(problem: Problem, sources: frozenset[Cell], masks: WorldMasks
     pad, shape = masks.pad, masks.grip_ok.shape
     flat_open = masks.grip_ok.ravel()  # the rails lie in the grid, so the padding is closed
     dist = np.full(flat_open.size, FAR, dtype=np.int32)
+    slots = np.zeros(flat_open.size, dtype=np.int64)
     strides = np.array([1, -1, shape[2], -shape[2], shape[1] * shape[2], -shape[1] * shape[2]], dtype=np.int64)
     inside = [c for c in sources if problem.inside(c)]
     if inside:
@@ -94,9 +95,18 @@ def distance_field(problem: Problem, sources: frozenset[Cell], masks: WorldMasks
             dist[frontier] = level
             neighbours = (frontier[:, None] + strides[None, :]).ravel()
             neighbours = neighbours[flat_open[neighbours]]
-            frontier = np.unique(neighbours[dist[neighbours] == FAR])
+            frontier = neighbours[dist[neighbours] == FAR]
+            frontier = frontier[one_of_each(frontier, slots)]
             level += 1
     return window(dist.reshape(shape), pad, problem.size, (0, 0, 0)).copy()
+
+
+def one_of_each(flat: np.ndarray, slots: np.ndarray) -> np.ndarray:
+    """The indices of one occurrence of each value in ``flat``, without sorting (``slots``: scratch covering every
+    value; the last occurrence wins)."""
+    order = np.arange(flat.size)
+    slots[flat] = order
+    return order[slots[flat] == order]
 
 
 def makers(moves: Moves, pose: Pose) -> list[GroundAction]:
@@ -193,11 +203,26 @@ def _carrying(moves: Moves, axis: int) -> list[_Carrying]:
 class Chains:
     """Scaffold lengths: how many robots, placed each from the last, lead from a pose to a goal part."""
 
-    length: dict[Pose | None, int]  # None stands for the rails
+    depths: np.ndarray  # (3, X, Y, Z) int32 by axis and origin, -1 where not labelled
+    rails: int | None  # the length behind the rails, None when not reached
     horizon: int  # lengths beyond this were not explored
 
+    def length(self, pose: Pose | None) -> int | None:
+        """The chain behind ``pose`` (None: the rails), or None when it was not labelled."""
+        if pose is None:
+            return self.rails
+        x, y, z = pose.origin
+        sx, sy, sz = self.depths.shape[1:]
+        depth = int(self.depths[pose.axis, x, y, z]) if 0 <= x < sx and 0 <= y < sy and 0 <= z < sz else -1
+        return depth if depth >= 0 else None
+
+    def labelled(self) -> dict[Pose, int]:
+        """Every pose labelled, with its length."""
+        return {Pose((int(x), int(y), int(z)), int(a)): int(self.depths[a, x, y, z])
+                for a, x, y, z in np.argwhere(self.depths >= 0)}
+
     def gap(self, poses) -> int:
-        return min((self.length[p] for p in poses if p in self.length), default=self.horizon + 1)
+        return min((d for d in map(self.length, poses) if d is not None), default=self.horizon + 1)
 
 
 def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: int = CHAIN_BUDGET) -> Chains:
@@ -288,6 +313,10 @@ class _ChainSearch:
     templates: tuple[list[_Carrying], ...]  # per axis of the placed robot
     seen: np.ndarray  # (3, X, Y, Z) int32
     rails: int | None = None  # the first depth at which the rails alone carried a placement
+    slots: np.ndarray = field(init=False, repr=False)  # scratch for one_of_each, one per pose
+
+    def __post_init__(self) -> None:
+        self.slots = np.zeros(self.seen.size, dtype=np.int64)
 
     def carriers_of(self, origins: np.ndarray, axis: int, depth: int) -> np.ndarray:
         """The new carriers (origin, axis) of the poses at ``origins`` along ``axis``, labelled ``depth``."""
@@ -306,13 +335,17 @@ class _ChainSearch:
         return self.label(new, depth)
 
     def label(self, new: list[np.ndarray], depth: int) -> np.ndarray:
-        """The rows of ``new`` not labelled before, now labelled ``depth``."""
+        """The rows of ``new`` not labelled before (each once), now labelled ``depth``."""
         if not new:
             return np.zeros((0, 4), dtype=np.int64)
-        found = np.unique(np.concatenate(new), axis=0)
-        found = found[self.seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] < 0]
-        self.seen[found[:, 3], found[:, 0], found[:, 1], found[:, 2]] = depth
-        return found
+        found = np.concatenate(new)
+        flat = np.ravel_multi_index((found[:, 3], found[:, 0], found[:, 1], found[:, 2]), self.seen.shape)
+        labels = self.seen.reshape(-1)
+        fresh = labels[flat] < 0
+        found, flat = found[fresh], flat[fresh]
+        once = one_of_each(flat, self.slots)
+        labels[flat[once]] = depth
+        return found[once]
 
     def reached(self, poses: np.ndarray) -> int | None:
         """The least depth labelled at the rails or at one of ``poses`` (origin, axis rows), or None."""
@@ -321,7 +354,4 @@ class _ChainSearch:
         return min(found, default=None)
 
     def chains(self, horizon: int) -> Chains:
-        length: dict[Pose | None, int] = {} if self.rails is None else {None: self.rails}
-        for a, x, y, z in np.argwhere(self.seen >= 0):
-            length[Pose((int(x), int(y), int(z)), int(a))] = int(self.seen[a, x, y, z])
-        return Chains(length, horizon)
+        return Chains(self.seen, self.rails, horizon)

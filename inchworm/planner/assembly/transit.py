@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Collection, Iterator, Mapping
 from contextlib import AbstractContextManager, contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from inchworm.model.geometry import Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction, Schema, ground
@@ -31,6 +31,15 @@ class Moves:
     insertions: tuple[GroundAction, ...]
     transit: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
     placements: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
+    grounded: dict[tuple[int, Cell], GroundAction] = field(default_factory=dict, compare=False, repr=False)
+
+    def at(self, schema: Schema, origin: Cell) -> GroundAction:
+        """``schema`` grounded at ``origin``, made once per search (its cells are computed on first use, then kept)."""
+        key = (id(schema), origin)  # the schemas live as long as the moves that hold them
+        action = self.grounded.get(key)
+        if action is None:
+            action = self.grounded[key] = GroundAction(schema, origin)
+        return action
 
     @staticmethod
     def of(problem: Problem, schemas: tuple[Schema, ...]) -> Moves:
@@ -138,17 +147,17 @@ def _explore(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], queue
 
 def moves_from(problem: Problem, moves: Moves, pose: Pose, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
     """The transit moves a robot lying at ``pose`` can make over the robots in ``occupancy``."""
-    return _applicable(problem, moves.transit[pose.axis], pose, occupancy)
+    return _applicable(problem, moves, moves.transit[pose.axis], pose, occupancy)
 
 
-def _applicable(problem: Problem, schemas: tuple[Schema, ...], pose: Pose,
+def _applicable(problem: Problem, moves: Moves, schemas: tuple[Schema, ...], pose: Pose,
                 occupancy: dict[Cell, Robot]) -> list[GroundAction]:
     """The ground ``schemas`` a transit robot lying at ``pose`` can apply over the robots in ``occupancy``."""
     found = []
     with carrying(pose, occupancy) as view:
         for schema in schemas:
             if held(problem, schema, pose.origin, view):
-                action = GroundAction(schema, pose.origin)
+                action = moves.at(schema, pose.origin)
                 if applies(problem, action, view):
                     found.append(action)
     return found
@@ -205,4 +214,4 @@ def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cel
             if action.schema.becomes_structure and applies(problem, action, occupancy):
                 yield None, action
     for pose in paths.poses():
-        yield from ((pose, action) for action in _applicable(problem, moves.placements[pose.axis], pose, occupancy))
+        yield from ((pose, action) for action in _applicable(problem, moves, moves.placements[pose.axis], pose, occupancy))
