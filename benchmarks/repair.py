@@ -6,7 +6,9 @@ planned once with the assembly planner; then seeded random faults are applied af
 random step K:
 
 - ``transit``: one robot in transit fails where it stands;
-- ``two``: two robots in transit fail (at a step where two are moving);
+- ``two``: two robots in transit fail, after a time step of the plan's parallel schedule where
+  two or more are moving (the plan taken in the schedule's order, as ``repair --at K`` takes
+  a schedule file);
 - ``placement``: a placement fails: the robot that was to be placed at step K+1 dies at
   the pose it started from;
 - ``jam``: one of two apertures jams.
@@ -35,6 +37,8 @@ import random
 import statistics
 import sys
 import time
+from dataclasses import dataclass
+from itertools import accumulate
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -44,6 +48,7 @@ import inchworm  # noqa: E402
 from assembly_tasks import BenchTask, bridge, cube, cubes, floor, high, write  # noqa: E402
 from inchworm.errors import LimitError, NoPlanError  # noqa: E402
 from inchworm.planner.repair import Faults, site_with_faults  # noqa: E402
+from inchworm.simulator.lattice import replay  # noqa: E402
 from machine import describe  # noqa: E402
 
 RESULTS = HERE / "results"
@@ -72,17 +77,42 @@ def transit_at(result, k: int) -> list[str]:
     return [r.name for r in result.states[k].robots if not r.structure]
 
 
-def draw_faults(result, kind: str, rng: random.Random, apertures: int) -> tuple[int, Faults] | None:
-    """A seeded fault of ``kind`` after a random step, or None when the plan offers none of that kind."""
+@dataclass(frozen=True)
+class Ordered:
+    """A plan's steps in one order, the states they pass through, and the counts of steps a fault may follow."""
+
+    steps: tuple
+    states: tuple
+    after: tuple[int, ...]
+
+    @property
+    def length(self) -> int:
+        return len(self.steps)
+
+
+def in_time_steps(loaded, result) -> Ordered:
+    """The plan in its parallel schedule's order: after a time step, several robots may be in transit."""
+    layers = loaded.schedule(result).time_steps
+    steps = tuple(result.steps[entry.step - 1] for layer in layers for entry in layer)
+    checked = replay(loaded.problem, list(steps))
+    assert checked.ok, checked.reason
+    return Ordered(steps, checked.states, tuple(accumulate(len(layer) for layer in layers)))
+
+
+def draw_faults(result, kind: str, rng: random.Random, apertures: int, scheduled: Ordered
+                ) -> tuple[int, Faults, tuple] | None:
+    """A seeded fault of ``kind`` after a random step, with the steps it breaks (``two``: in the schedule's
+    order, after a random time step), or None when the plan offers none of that kind."""
     steps = range(1, result.length)
     if kind == "transit":
         options = [k for k in steps if transit_at(result, k)]
         k = rng.choice(options) if options else None
-        return None if k is None else (k, Faults(fail=(rng.choice(transit_at(result, k)),)))
+        return None if k is None else (k, Faults(fail=(rng.choice(transit_at(result, k)),)), result.steps)
     if kind == "two":
-        options = [k for k in steps if len(transit_at(result, k)) >= 2]
+        options = [k for k in scheduled.after[:-1] if len(transit_at(scheduled, k)) >= 2]
         k = rng.choice(options) if options else None
-        return None if k is None else (k, Faults(fail=tuple(rng.sample(transit_at(result, k), 2))))
+        return None if k is None else (k, Faults(fail=tuple(rng.sample(transit_at(scheduled, k), 2))),
+                                       scheduled.steps)
     if kind == "placement":
         options = [k for k in steps if result.steps[k].action.schema.becomes_structure
                    and not result.steps[k].action.schema.draws_robot]
@@ -90,10 +120,10 @@ def draw_faults(result, kind: str, rng: random.Random, apertures: int) -> tuple[
             return None
         k = rng.choice(options)
         mover = result.states[k].occupancy()[result.steps[k].action.before[0]]
-        return k, Faults(fail=(mover.name,))
+        return k, Faults(fail=(mover.name,)), result.steps
     if apertures < 2:
         return None
-    return rng.randrange(1, result.length), Faults(jam=(rng.randrange(1, apertures + 1),))
+    return rng.randrange(1, result.length), Faults(jam=(rng.randrange(1, apertures + 1),)), result.steps
 
 
 def answer(run) -> dict:
@@ -114,7 +144,9 @@ def answered(row: dict) -> bool:
 
 
 def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rng: random.Random,
-               planner: str = "assembly") -> list[dict]:
+               planner: str = "assembly", two_rng: random.Random | None = None) -> list[dict]:
+    """Plan ``task``, break it with seeded faults, and plan each site three ways. ``two`` faults draw from
+    ``two_rng``, so that the other kinds' draws stay those of runs without them."""
     path = write(task, directory)
     loaded = inchworm.load(path, task.actions)
     started = time.monotonic()
@@ -126,17 +158,19 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
     print(f"{task.name}: planned {result.length} steps in {time.monotonic() - started:.1f} s", flush=True)
     rows = []
     kinds = KINDS if len(loaded.problem.apertures) > 1 else KINDS[:3]
+    scheduled = in_time_steps(loaded, result)
     for kind in kinds:
         for _ in range(per_kind):
-            drawn = draw_faults(result, kind, rng, len(loaded.problem.apertures))
+            drawn = draw_faults(result, kind, (two_rng or rng) if kind == "two" else rng, len(loaded.problem.apertures),
+                                scheduled)
             if drawn is None:
                 continue
-            k, faults = drawn
-            site = site_with_faults(loaded, list(result.steps), k, faults)[0]
+            k, faults, plan = drawn
+            site = site_with_faults(loaded, list(plan), k, faults)[0]
             fixed: dict = {}
 
             def repair():
-                done = loaded.repair(result, at=k, fail=faults.fail, jam=faults.jam, planner=planner,
+                done = loaded.repair(list(plan), at=k, fail=faults.fail, jam=faults.jam, planner=planner,
                                      time_limit=limit)
                 assert loaded.at_site(done.site).validate(done.steps).ok
                 fixed["kept"], fixed["replanned"] = done.kept, done.replanned
@@ -206,13 +240,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--output", default=None, help="CSV path (default benchmarks/results/repair[-quick].csv)")
     args = parser.parse_args(argv)
     per_kind = args.per_kind or (1 if args.quick else 3)
-    rng = random.Random(args.seed)
+    rng, two_rng = random.Random(args.seed), random.Random(args.seed + 1)
     directory = RESULTS / "repair"
     print(f"# {describe()}", flush=True)
     rows: list[dict] = []
     for task in builds(args.quick):
         for variant in (task, with_second_aperture(task)):
-            rows += run_faults(variant, directory, per_kind, args.limit, rng, args.planner)
+            rows += run_faults(variant, directory, per_kind, args.limit, rng, args.planner, two_rng)
     output = Path(args.output) if args.output else RESULTS / ("repair-quick.csv" if args.quick else "repair.csv")
     with output.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

@@ -222,3 +222,27 @@ def test_the_memory_limit_bounds_the_assembly_planner_too(cli, tmp_path):
                  "--time-limit", "4", "-o", tmp_path / "out")
     assert result.returncode == ExitCode.LIMIT, result.stdout + result.stderr
     assert "the assembly planner: the memory limit of 120 MB was reached; Fast Downward" in result.stderr
+
+
+def test_a_sigterm_where_python_cannot_raise_ends_the_child_without_a_traceback():
+    """A planner's child stopped while its fork handlers run (a portfolio inside a repair) must not print
+    'Exception ignored' and run on until SIGKILL."""
+    from inchworm.planner import children
+
+    def finaliser_hit_by_sigterm() -> str:
+        class Dying:
+            def __del__(self) -> None:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(1)  # the handler runs here, inside __del__: its Terminated cannot propagate
+
+        Dying()
+        time.sleep(5)
+        return "ran on"
+
+    child = children.start(finaliser_hit_by_sigterm)
+    try:
+        with pytest.raises(EOFError):
+            child.reader.recv()
+        assert children.ending(child) == "exit status 1"
+    finally:
+        children.stop(child)

@@ -4,16 +4,18 @@ accepted by the simulator, unified-planning and VAL; a repair that cannot succee
 from __future__ import annotations
 
 import json
+import os
 import textwrap
 
 import pytest
 from unified_planning.engines.results import ValidationResultStatus
 
 import inchworm
-from conftest import assert_refused
-from inchworm.errors import ExitCode, NoPlanError
+from conftest import assert_refused, child_processes
+from inchworm.errors import ExitCode, LimitError, NoPlanError
 from test_assembly import val_accepts
 from test_planning import up_validate
+from test_robustness import _wait_for
 
 # Two apertures, each in line with a gap in the wall at x = 6; the goal past the wall. Robots to spare.
 TWO_DOORS = """\
@@ -110,6 +112,18 @@ def test_kept_steps_come_from_the_plan_and_the_site_keeps_what_stands(two_doors)
     assert fixed.kept + fixed.replanned == len(fixed.steps)
     assert [s.label for s in fixed.steps[:fixed.kept]] == \
         [label for label in result.labels[k:] if label in {s.label for s in fixed.steps[:fixed.kept]}]
+
+
+def test_the_planner_and_the_proof_race_and_leave_no_process(two_doors):
+    """Planned in a child beside the relaxation's child: a plan, a limit and a proof each stop both."""
+    problem, plan, task, result = two_doors
+    before = set(child_processes(os.getpid()))
+    k = next(k for k in range(1, result.length) if transit_robot(result, k))
+    fixed = task.repair(result, at=k, fail=[transit_robot(result, k)], planner="assembly", time_limit=60)
+    assert task.at_site(fixed.site).validate(fixed.steps).ok
+    with pytest.raises(LimitError):
+        task.repair(result, at=k, fail=[transit_robot(result, k)], planner="assembly", time_limit=0.001)
+    assert _wait_for(lambda: not set(child_processes(os.getpid())) - before, 5), child_processes(os.getpid())
 
 
 def test_a_failed_robot_in_the_only_gap_is_a_reasoned_no_plan(tmp_path, cli):

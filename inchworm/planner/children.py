@@ -12,6 +12,7 @@ import ctypes
 import os
 import pickle
 import signal
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,6 +41,14 @@ class Child:
 def _terminate(signum: int, frame: object) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not interrupt the cleanup
     raise Terminated()
+
+
+def _unraisable(unraisable: sys.UnraisableHookArgs) -> None:
+    """A SIGTERM that lands where Python cannot raise (a fork handler, a finaliser) ends the child at once,
+    instead of a traceback on stderr and a child running on until SIGKILL."""
+    if isinstance(unraisable.exc_value, Terminated):
+        os._exit(1)
+    sys.__unraisablehook__(unraisable)
 
 
 def _die_with_parent(parent: int) -> None:
@@ -72,6 +81,7 @@ def _run_child(work: Callable[[], Any], out_of_memory: bytes, writer: Connection
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, _terminate)
+        sys.unraisablehook = _unraisable
         _die_with_parent(parent)
         try:
             writer.send(work())

@@ -33,7 +33,7 @@ from inchworm.planner.assembly.transit import Moves, applies, carrying, lifted, 
 from inchworm.planner.base import Found, PlanOptions
 from inchworm.planner.children import Child
 from inchworm.planner.portfolio import Failure
-from inchworm.simulator.lattice import replay
+from inchworm.simulator.lattice import Replay, replay
 
 
 @dataclass(frozen=True)
@@ -373,9 +373,10 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
     try:
         kept = keep_steps(task, steps, at, site)
 
-        def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "") -> Repair:
+        def done(prefix: Sequence[Step], more: Sequence[Step], planner: str, detail: str = "",
+                 checked: Replay | None = None) -> Repair:
             plan = tuple(prefix) + tuple(more)
-            checked = replay(site, list(plan))
+            checked = checked or replay(site, list(plan))
             if not checked.ok:
                 raise PlanRejected(checked, [s.label for s in plan], f"the repaired plan ({planner or 'kept steps'})")
             return Repair(site, at, failed, jammed, plan, checked.states, len(prefix), len(more),
@@ -385,9 +386,10 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
             return done(kept.steps, (), "")
         if kept.places:
             more = redeliver(task, site, kept.states[-1], kept.places)
-            if more is not None and replay(site, list(kept.steps) + more).ok:  # else the goal still wants more
+            checked = None if more is None else replay(site, list(kept.steps) + more)
+            if checked is not None and checked.ok:  # else a place was filled but the goal still wants more
                 return done(kept.steps, more, "redelivery",
-                            f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s")
+                            f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s", checked)
         after_kept = replace(task, problem=site_after(site, kept.states[-1], path=site.path)) if kept.steps else None
         planning = children.start(lambda: _rest(after_kept, at_site, options),
                                   Failure("limit", "out of memory"))
@@ -398,10 +400,8 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
     if isinstance(answer, str):
         raise NoPlanError(f"no repair after step {at}: {answer}")
     if isinstance(answer, Failure):
-        error = answer.error() if answer.kind in ("refused", "error") else (
-            NoPlanError(answer.message, answer.proof) if answer.kind == "no plan" else LimitError(answer.message))
-        if isinstance(error, NoPlanError):
-            raise NoPlanError(f"no repair after step {at}: {error}", error.proof) from None
-        raise error
+        if answer.kind == "no plan":
+            raise NoPlanError(f"no repair after step {at}: {answer.message}", answer.proof)
+        raise LimitError(answer.message) if answer.kind == "limit" else answer.error()
     more = [task.reader().step(label, Position("<repair plan>", n, 1)) for n, label in enumerate(answer.labels, 1)]
     return done(kept.steps if answer.after_kept else (), more, answer.planner, answer.detail)
