@@ -38,6 +38,8 @@ class Direction:
 
 DIRECTIONS = tuple(Direction(a, s) for a in range(3) for s in (1, -1))
 UP = Direction(2, 1)
+FACE_STEPS = tuple(d.vector for d in DIRECTIONS)  # the six face neighbours' offsets
+AXIS_STEPS = tuple(Direction(a, 1).vector for a in range(3))  # one cell along x, y, z
 
 
 def add(a: Cell, b: Cell) -> Cell:
@@ -57,7 +59,8 @@ def parse_cell(text: str) -> Cell | None:
 
 
 def neighbours(cell: Cell) -> list[Cell]:
-    return [add(cell, d.vector) for d in DIRECTIONS]
+    x, y, z = cell
+    return [(x + dx, y + dy, z + dz) for dx, dy, dz in FACE_STEPS]
 
 
 @dataclass(frozen=True)
@@ -124,7 +127,7 @@ class Pose:
 
     def cells(self) -> tuple[Cell, ...]:
         x, y, z = self.origin
-        dx, dy, dz = int(self.axis == 0), int(self.axis == 1), int(self.axis == 2)
+        dx, dy, dz = AXIS_STEPS[self.axis]
         return tuple((x + k * dx, y + k * dy, z + k * dz) for k in range(ROBOT_LENGTH))
 
     def __str__(self) -> str:
@@ -158,8 +161,8 @@ def box(low: Cell, high: Cell) -> list[Cell]:
 def unpowered_bar(anchors: Collection[Cell], bars: Sequence[Sequence[Cell]]) -> int | None:
     """The index of the first bar with no chain of face-adjacent connectors to an anchor (a powered rail), or None."""
     owner = {cell: k for k, bar in enumerate(bars) for cell in bar}
-    offsets = [d.vector for d in DIRECTIONS]
-    touching = [[(x + dx, y + dy, z + dz) for x, y, z in bar for dx, dy, dz in offsets] for bar in bars]
+    # each bar's face neighbours (neighbours(), inline: every replayed step runs this)
+    touching = [[(x + dx, y + dy, z + dz) for x, y, z in bar for dx, dy, dz in FACE_STEPS] for bar in bars]
     anchored = anchors if isinstance(anchors, (set, frozenset)) else set(anchors)
     queue = [k for k, near in enumerate(touching) if not anchored.isdisjoint(near)]
     powered = set(queue)

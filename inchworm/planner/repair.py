@@ -332,29 +332,24 @@ def _race(planning: Child, proof: Child, options: PlanOptions) -> Rest | Failure
     planned: Rest | Failure | None = None
     left = options.remaining()
     until = None if left is None else time.monotonic() + left + RACE_GRACE_SECONDS
-    try:
-        while pending:
-            timeout = None if until is None else max(0.0, until - time.monotonic())
-            ready = wait(list(pending), timeout)
-            if not ready:
-                break
-            for reader in ready:
-                which = pending.pop(reader)
-                try:
-                    value = reader.recv()
-                except (EOFError, OSError):
-                    value = None if which == "proof" else Failure("error", "the planner's process ended "
-                                                                            f"without a report ({children.ending(planning)})")
-                if which == "proof" and value is not None:
+    while pending:
+        ready = wait(list(pending), None if until is None else max(0.0, until - time.monotonic()))
+        if not ready:
+            break
+        for reader in ready:
+            which = pending.pop(reader)
+            try:
+                value = reader.recv()
+            except (EOFError, OSError):
+                value = None if which == "proof" else Failure("error", "the planner's process ended "
+                                                                        f"without a report ({children.ending(planning)})")
+            if which == "proof" and value is not None:
+                return value
+            if which == "planning":
+                planned = value
+                if not isinstance(value, Failure):
                     return value
-                if which == "planning":
-                    planned = value
-                    if not isinstance(value, Failure):
-                        return value
-        return planned if planned is not None else Failure("limit", "the time limit struck")
-    finally:
-        children.stop(planning)
-        children.stop(proof, grace=0.0)  # it holds nothing to clean up: killed at once
+    return planned if planned is not None else Failure("limit", "the time limit struck")
 
 
 def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, options: PlanOptions) -> Repair:
@@ -391,12 +386,13 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
                 return done(kept.steps, more, "redelivery",
                             f"redelivery of {len(kept.places)} robots in {time.monotonic() - start:.2f} s", checked)
         after_kept = replace(task, problem=site_after(site, kept.states[-1], path=site.path)) if kept.steps else None
-        planning = children.start(lambda: _rest(after_kept, at_site, options),
-                                  Failure("limit", "out of memory"))
-    except BaseException:
+        planning = children.start(lambda: _rest(after_kept, at_site, options), Failure("limit", "out of memory"))
+        try:
+            answer = _race(planning, proof, options)
+        finally:
+            children.stop(planning)
+    finally:
         children.stop(proof, grace=0.0)  # it holds nothing to clean up: killed at once
-        raise
-    answer = _race(planning, proof, options)
     if isinstance(answer, str):
         raise NoPlanError(f"no repair after step {at}: {answer}")
     if isinstance(answer, Failure):
