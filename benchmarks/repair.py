@@ -48,7 +48,7 @@ import inchworm  # noqa: E402
 from assembly_tasks import BenchTask, bridge, cube, cubes, floor, high, write  # noqa: E402
 from inchworm.errors import LimitError, NoPlanError  # noqa: E402
 from inchworm.planner.repair import Faults, site_with_faults  # noqa: E402
-from inchworm.simulator.lattice import replay  # noqa: E402
+from inchworm.simulator.schedule import asap_times, check_schedule, group  # noqa: E402
 from machine import describe  # noqa: E402
 
 RESULTS = HERE / "results"
@@ -90,13 +90,14 @@ class Ordered:
         return len(self.steps)
 
 
-def in_time_steps(loaded, result) -> Ordered:
-    """The plan in its parallel schedule's order: after a time step, several robots may be in transit."""
-    layers = loaded.schedule(result).time_steps
-    steps = tuple(result.steps[entry.step - 1] for layer in layers for entry in layer)
-    checked = replay(loaded.problem, list(steps))
+def in_time_steps(problem, steps) -> Ordered:
+    """The plan in its parallel schedule's order (``inchworm schedule``'s): after a time step, several robots
+    may be in transit."""
+    layers = group(steps, asap_times(steps))
+    checked = check_schedule(problem, layers)
     assert checked.ok, checked.reason
-    return Ordered(steps, checked.states, tuple(accumulate(len(layer) for layer in layers)))
+    return Ordered(tuple(s for layer in layers for s in layer), checked.states,
+                   tuple(accumulate(len(layer) for layer in layers)))
 
 
 def draw_faults(result, kind: str, rng: random.Random, apertures: int, scheduled: Ordered
@@ -158,7 +159,7 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
     print(f"{task.name}: planned {result.length} steps in {time.monotonic() - started:.1f} s", flush=True)
     rows = []
     kinds = KINDS if len(loaded.problem.apertures) > 1 else KINDS[:3]
-    scheduled = in_time_steps(loaded, result)
+    scheduled = in_time_steps(loaded.problem, result.steps)
     for kind in kinds:
         for _ in range(per_kind):
             drawn = draw_faults(result, kind, (two_rng or rng) if kind == "two" else rng, len(loaded.problem.apertures),
