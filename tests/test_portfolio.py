@@ -24,7 +24,7 @@ from test_robustness import _start, _wait_for
 from unified_planning.engines.results import ValidationResultStatus
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from assembly_tasks import cube, reach, write  # noqa: E402
+from assembly_tasks import cube, cubes, reach, write  # noqa: E402
 
 FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
 HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
@@ -94,8 +94,9 @@ def test_without_improve_the_first_plan_is_taken_and_the_other_planner_stopped(t
 @pytest.mark.slow
 @pytest.mark.fd
 def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_left):
-    """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching."""
-    task = _load(cube(40, 25), tmp_path)
+    """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching
+    (three cubes: no plan in 60 s; the single cube at GS 40 now plans in under 2 s)."""
+    task = _load(cubes(40, 3, distance=5), tmp_path)
     start = time.monotonic()
     with pytest.raises(LimitError, match="the assembly planner: .*; Fast Downward: "):
         task.plan(time_limit=2)
@@ -131,7 +132,7 @@ def test_the_rules_for_two_failures():
     assert isinstance(neither, NoPlanError) and not neither.proof
 
 
-BUSY = cube(20, 10, "cells")  # Fast Downward searches after about 2 s of FDR; the assembly planner takes 12 s
+BUSY = cubes(40, 3, distance=5)  # Fast Downward searches after a few seconds of FDR; the assembly planner finds no plan in 60 s
 
 
 def _planners(pid: int) -> tuple[set[int], bool]:
