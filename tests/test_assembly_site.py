@@ -24,12 +24,31 @@ from inchworm.simulator import initial_state, replay
 from inchworm.task import PlanResult, Task
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from assembly_tasks import BenchTask, bridge, cube, reach, write  # noqa: E402
+from assembly_tasks import BenchTask, cube, reach, write  # noqa: E402
 
 FLOOR = reach(12, (8, 10, 0), "floor target", ("paper",))  # 14 steps from scratch
 TWO_DOORS = reach(12, (10, 6, 0), "floor target", ("paper",))
 TWO_DOORS.problem["apertures"].append({"at": [0, 8, 1], "axis": "x"})  # the planner enters here
 AGENT = "canco"
+
+BRIDGE_FAILED = """\
+# A bridge over a wall 5 high, a robot failed on the aperture's line (the site after step 40 of a plan).
+grid: [13, 5, 8]
+robots: 4
+apertures: [{at: [0, 0, 1], axis: x}]
+obstacles: [{box: {min: [6, 0, 0], max: [8, 4, 4]}}]
+structure:
+  - {name: r1, at: [4, 0, 0], axis: y}
+  - {name: r2, at: [5, 0, 0], axis: y}
+  - {name: r3, at: [2, 4, 0], axis: x}
+  - {name: r4, at: [1, 1, 0], axis: y}
+  - {name: r5, at: [0, 1, 0], axis: y}
+  - {name: r6, at: [5, 4, 1], axis: z}
+  - {name: r7, at: [5, 1, 5], axis: y}
+  - {name: r8, at: [5, 0, 5], axis: x}
+failed: [{name: r9, at: [0, 4, 1], axis: x}]
+goal: {reach: [9, 3, 0]}
+"""
 
 CORRIDOR = """\
 # One connector wide: nothing passes a robot in transit on the floor line.
@@ -210,6 +229,6 @@ def test_cube_from_a_robot_left_mid_path_in_three_variants(tmp_path):
 
 @pytest.mark.slow
 def test_bridge_with_a_robot_failed_mid_path(tmp_path):
-    task, result = _planned(bridge(13, 5), tmp_path)
-    path = _site(task, result, 40, tmp_path / "site.yaml", fail=True)
+    path = tmp_path / "site.yaml"
+    path.write_text(BRIDGE_FAILED)
     _plans(path, ("paper", "bridge"))

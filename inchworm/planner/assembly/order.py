@@ -10,11 +10,9 @@ plan. See docs/assembly.md.
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
@@ -30,6 +28,7 @@ from inchworm.planner.assembly.builds import (
     root_build,
     successors,
 )
+from inchworm.planner.assembly.frontier import Frontier
 from inchworm.planner.assembly.goals import Goals
 from inchworm.planner.assembly.transit import Moves
 
@@ -117,7 +116,8 @@ Estimate = Callable[[Build], float]
 
 def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estimate: Estimate,
                reached: Callable[[Build], bool], clock: Clock, budget: int | None = None,
-               bound: int | None = None, chained: bool = True, capacity: Capacity | None = None) -> Build | None:
+               bound: int | None = None, chained: bool = True, capacity: Capacity | None = None,
+               nearest_first: bool = False, explore: bool = True) -> Build | None:
     """Greedy best-first from ``start`` until a build ``reached`` accepts; None when exhausted or over ``budget``.
     With a ``bound``, builds of that many steps or more are left out; ``chained`` says whether ``estimate``
     reads the scaffold chain (it costs every placement of each build evaluated); with a ``capacity``, builds
@@ -128,24 +128,28 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
     value is worse than the estimate. Queued builds keep no paths (at GS 30-60 a thousand of
     them passed 1 GiB); one that comes out again has them computed again.
     """
-    tie = itertools.count()
-    frontier: list[tuple[float, int, int, Build, bool]] = [(0.0, 0, next(tie), start, False)]  # True: h is exact
+    frontier = Frontier((lambda b: _near(goals, b)) if nearest_first else (lambda b: (b.steps,)), explore)
+    frontier.push(0.0, start)
     seen: dict[frozenset, int] = {start.key: start.steps}
+    closed: dict[frozenset, int] = {}  # the steps of each structure expanded
     expanded = 0
-    while frontier:
-        h, _, _, build, exact = heapq.heappop(frontier)
-        if seen.get(build.key, -1) < build.steps:
+    while (drawn := frontier.pop()) is not None:
+        entry, explored = drawn
+        build, value = entry.build, entry.value
+        if seen.get(build.key, -1) < build.steps or closed.get(build.key, math.inf) <= build.steps:
             continue
-        if exact:
+        if entry.exact:
             options = Options.of(problem, moves, build)
         else:
-            if capacity is not None and not _stands(capacity, build, estimate, h, frontier, tie):
+            if capacity is not None and not _stands(capacity, build, estimate, value, frontier):
                 continue
             build, options = evaluated(problem, moves, goals, build, chained)
             value = estimate(build)
-            if value > h + 1e-9:
-                heapq.heappush(frontier, (value, build.steps, next(tie), build, True))
+            if value > entry.value + 1e-9 and not explored:
+                frontier.push(value, build, exact=True)
                 continue
+        closed[build.key] = build.steps
+        frontier.expanded(value, explored)
         clock.tick(build)
         expanded += 1
         if budget is not None and expanded > budget:
@@ -160,19 +164,27 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             if seen.get(child.key, math.inf) <= child.steps:
                 continue
             seen[child.key] = child.steps
-            heapq.heappush(frontier, (estimate(child), child.steps, next(tie), child, False))
+            frontier.push(estimate(child), child)
     return None
 
 
-def _stands(capacity: Capacity, build: Build, estimate: Estimate, h: float, frontier: list, tie: Iterator[int]
-            ) -> bool:
+def _near(goals: Goals, build: Build) -> tuple[int, ...]:
+    """The tie-break among equal estimates: how near the newest robot stands to a missing part, then the steps."""
+    if build.parent is None or not build.missing:
+        return (0, build.steps)
+    robot = build.robots[-1]
+    groups = {goals.group_of[i] for i in build.missing}
+    return (min(int(goals.groups[g].field[c]) for g in groups for c in robot.cells), build.steps)
+
+
+def _stands(capacity: Capacity, build: Build, estimate: Estimate, h: float, frontier: Frontier) -> bool:
     """True when ``build`` is within capacity and its strain, now known, keeps it where it was queued (else it
     is queued again, before its paths are computed)."""
     if not capacity.holds(build):
         return False
     value = estimate(build)
     if value > h + 1e-9:
-        heapq.heappush(frontier, (value, build.steps, next(tie), build, False))
+        frontier.push(value, build)
         return False
     return True
 
@@ -322,7 +334,8 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
             serialized(problem, moves, goals, root, clock, False, capacity)
     if found is None:
         found = best_first(problem, moves, goals, root, strained(lambda b: heuristic(goals, b), capacity),
-                           lambda b: not b.missing and _done(problem, b), clock, capacity=capacity)
+                           lambda b: not b.missing and _done(problem, b), clock, capacity=capacity,
+                           nearest_first=True)
     if found is None:
         raise NoPlanError(_exhausted(problem, clock, capacity), proof=False)
     if improve:
@@ -338,7 +351,7 @@ def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Bu
     try:
         return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and _done(problem, b),
                           clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // SHORTER_SHARE), bound=found.steps,
-                          capacity=capacity)
+                          capacity=capacity, explore=False)
     except LimitError:
         return None
 
