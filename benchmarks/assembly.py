@@ -50,7 +50,7 @@ def plan_once(problem: str, actions: list[str], planner: str, search: str, limit
     answer = task = None
     try:
         task = inchworm.load(problem, actions)
-        answer = task.plan(planner=planner, search=search, via="fdr", time_limit=limit)
+        answer = task.plan(planner=planner, search=search, via="fdr", time_limit=limit, started=start)  # as the CLI
         outcome, length = "solved", answer.length
     except inchworm.LimitError as error:
         outcome, length, answer = "limit", None, error

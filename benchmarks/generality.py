@@ -76,6 +76,14 @@ def child(problem: str, planner: str, search: str, limit: float, actions: list[s
     return row
 
 
+def on_time(row: dict, limit: float) -> dict:
+    """The row, its answer marked late (not counted) when it came after the limit: the portfolio's last plan
+    may arrive up to its collect window past it."""
+    if row["outcome"] in ANSWERS and row["seconds"] > limit:
+        row["outcome"] = f"late {row['outcome']}"
+    return row
+
+
 def by_class(rows: list[dict], runs: list[str]) -> str:
     """Answered per class and run, with the targets' verdict for the first run (``auto`` by default)."""
     families = list(dict.fromkeys(r["family"] for r in rows))
@@ -150,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     for task in tasks:
         path = write(task, directory)
         for run in args.runs:
-            row = measure(task, path, run, args.limit, script=__file__, grace=2 * args.limit + 900)
+            row = on_time(measure(task, path, run, args.limit, script=__file__, grace=2 * args.limit + 900), args.limit)
             rows.append(row)
             print(f"{task.name:40} {run:9} {row['outcome'][:40]:40} {row['seconds']:6.1f} s "
                   f"{row['peak_mb'] or 0:6.0f} MB {row['length'] or '':>6} {row.get('reason', '')[:70]}", flush=True)

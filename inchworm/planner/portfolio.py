@@ -34,6 +34,7 @@ WAIT_SHARE = 1.0  # after the first plan, the other planner gets this times the 
 WAIT_MIN_SECONDS = 2.0  # ...and at least this long
 POLL_SECONDS = 0.25  # how often the supervisor looks at turns and memory
 COLLECT_SECONDS = 1.0  # at the limit without a plan, how long planners get to report
+ANSWER_SECONDS = 1.0  # with a plan in hand, the wait for a shorter one ends this long before the limit
 
 
 @dataclass(frozen=True)
@@ -184,12 +185,13 @@ def _collect(runs: list[Run], start: float, until: float) -> None:
 
 def _until(runs: list[Run], start: float, deadline: float | None, improve: bool = True) -> float | None:
     """When the supervisor stops waiting: the limit, or the end of the wait after the first plan (at once
-    without ``improve``)."""
+    without ``improve``; with a plan in hand, ``ANSWER_SECONDS`` before the limit, so that the plan, named
+    and replayed, is out within it)."""
     first = min((r.seconds for r in runs if r.plan), default=None)
     if first is None:
         return deadline
     wait_end = start + first + (max(WAIT_MIN_SECONDS, WAIT_SHARE * first) if improve else 0.0)
-    return wait_end if deadline is None else min(deadline, wait_end)
+    return wait_end if deadline is None else min(deadline - ANSWER_SECONDS, wait_end)
 
 
 def _proven(runs: list[Run]) -> bool:
