@@ -26,7 +26,7 @@ STALL = 64  # greedy expansions without a lower estimate before exploration star
 SEED = 0  # the draws are seeded: the same task gives the same plan
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, order=True)
 class Entry:
     """A queued build: its estimate (exact when its transit paths were computed) and its place in the queue."""
 
@@ -35,9 +35,6 @@ class Entry:
     order: int
     build: Build = field(compare=False)
     exact: bool = field(compare=False)
-
-    def __lt__(self, other: Entry) -> bool:
-        return (self.value, self.rank, self.order) < (other.value, other.rank, other.order)
 
 
 @dataclass
