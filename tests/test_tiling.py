@@ -83,16 +83,21 @@ def test_a_cube_by_cells_is_planned_through_its_tiling(tmp_path):
     assert set(task.problem.goal.occupied) <= held
 
 
-def test_a_pose_off_the_apertures_line_is_placed_by_following_its_scaffold_chain(tmp_path):
+@pytest.mark.parametrize("second", ["nearest", "chain"])
+def test_a_pose_off_the_apertures_line_is_placed_by_a_second_focused_pass(second, tmp_path, monkeypatch):
     """The distance field reads one cell from the rider's place after two robots of line, whichever way the line
-    ends; the focused search stalls there, and its second pass, which follows the pose's own scaffold chain,
-    places it."""
+    ends; the focused search (ties to fewer steps) stalls there. Its second pass, ties to the robot placed nearest
+    the pose, places it; so does the third, which follows the pose's own scaffold chain (run here with the second
+    pass made the first again)."""
     from inchworm.model.grounding import build_schemas, canonical_schemas
+    from inchworm.planner.assembly import order
     from inchworm.planner.assembly.builds import root_build
     from inchworm.planner.assembly.goals import goals_of
     from inchworm.planner.assembly.order import SUBGOAL_BUDGET, Clock, Serial
     from inchworm.planner.assembly.transit import Moves
 
+    if second == "chain":
+        monkeypatch.setattr(order, "nearest", lambda goals, group=None: order.fewest_steps)
     path = tmp_path / "aside.yaml"
     path.write_text("grid: 21\nrobots: 12\napertures: [{at: [0, 17, 1], axis: y}]\n"
                     "goal: {robots: [{at: [13, 11, 0], axis: y}]}\n")
@@ -104,5 +109,10 @@ def test_a_pose_off_the_apertures_line_is_placed_by_following_its_scaffold_chain
     found = Serial(problem, moves, goals, clock, True).place(root_build(problem, goals), 0)
     assert found is not None and not found.missing
     assert Pose((13, 11, 0), 1) in {r.pose for r in found.robots}
-    assert clock.explored <= 2 * SUBGOAL_BUDGET + 2
-    assert 0 in goals.by_group, "the second pass ran, with the pose's own chains"
+    assert SUBGOAL_BUDGET < clock.explored, "the first pass did not place it"
+    if second == "chain":
+        assert clock.explored <= 3 * SUBGOAL_BUDGET + 3
+        assert 0 in goals.by_group, "the third pass ran, with the pose's own chains"
+    else:
+        assert clock.explored <= 2 * SUBGOAL_BUDGET + 2
+        assert 0 not in goals.by_group, "the second pass placed it"

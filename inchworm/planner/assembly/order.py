@@ -112,12 +112,13 @@ class Clock:
 
 
 Estimate = Callable[[Build], float]
+Rank = Callable[[Build], tuple[int, ...]]  # breaks ties between equal estimates
 
 
 def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estimate: Estimate,
                reached: Callable[[Build], bool], clock: Clock, budget: int | None = None,
                bound: int | None = None, chained: bool = True, capacity: Capacity | None = None,
-               nearest_first: bool = False, explore: bool = True) -> Build | None:
+               rank: Rank | None = None, explore: bool = True) -> Build | None:
     """Greedy best-first from ``start`` until a build ``reached`` accepts; None when exhausted or over ``budget``.
     With a ``bound``, builds of that many steps or more are left out; ``chained`` says whether ``estimate``
     reads the scaffold chain (it costs every placement of each build evaluated); with a ``capacity``, builds
@@ -128,7 +129,7 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
     value is worse than the estimate. Queued builds keep no paths (at GS 30-60 a thousand of
     them passed 1 GiB); one that comes out again has them computed again.
     """
-    frontier = Frontier((lambda b: _near(goals, b)) if nearest_first else (lambda b: (b.steps,)), explore)
+    frontier = Frontier(rank or fewest_steps, explore)
     frontier.push(0.0, start)
     seen: dict[frozenset, int] = {start.key: start.steps}
     closed: dict[frozenset, int] = {}  # the steps of each structure expanded
@@ -168,13 +169,20 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
     return None
 
 
-def _near(goals: Goals, build: Build) -> tuple[int, ...]:
-    """The tie-break among equal estimates: how near the newest robot stands to a missing part, then the steps."""
-    if build.parent is None or not build.missing:
-        return (0, build.steps)
-    robot = build.robots[-1]
-    groups = {goals.group_of[i] for i in build.missing}
-    return (min(int(goals.groups[g].field[c]) for g in groups for c in robot.cells), build.steps)
+def fewest_steps(build: Build) -> tuple[int, ...]:
+    return (build.steps,)
+
+
+def nearest(goals: Goals, group: int | None = None) -> Rank:
+    """Ties to the build whose newest robot stands nearest a missing part (of ``group``, when given), then
+    fewest steps."""
+    def rank(build: Build) -> tuple[int, ...]:
+        if build.parent is None or not build.missing:
+            return (0, build.steps)
+        groups = {group} if group is not None else {goals.group_of[i] for i in build.missing}
+        fields = [goals.groups[g].field for g in groups]
+        return (min(int(f[c]) for f in fields for c in build.robots[-1].cells), build.steps)
+    return rank
 
 
 def _stands(capacity: Capacity, build: Build, estimate: Estimate, h: float, frontier: Frontier) -> bool:
@@ -278,14 +286,19 @@ class Serial:
         return Level(build, groups[:SUBGOAL_CHOICES])
 
     def place(self, build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
-        """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``;
-        for poses or cells that search fails to place, a second one that follows the scaffold chain to them."""
+        """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``
+        (ties to fewer steps, then again with ties to the robot placed nearest the group); for poses or cells
+        neither places, a third that follows the scaffold chain to them."""
         members = self.goals.groups[group].parts
         placed = lambda b: not any(i in b.missing for i in members)  # noqa: E731
-        found = best_first(self.problem, self.moves, self.goals, build, strained(focused(self.goals, group),
-                           self.capacity), placed, self.clock, budget, chained=False, capacity=self.capacity)
-        if found is not None or not any(self.goals.parts[i].weight for i in members):
-            return found
+        estimate = strained(focused(self.goals, group), self.capacity)
+        for rank in (fewest_steps, nearest(self.goals, group)):
+            found = best_first(self.problem, self.moves, self.goals, build, estimate, placed, self.clock, budget,
+                               chained=False, capacity=self.capacity, rank=rank)
+            if found is not None:
+                return found
+        if not any(self.goals.parts[i].weight for i in members):
+            return None
         goals = self.goals.of_group(self.problem, self.moves, group)
         start = replace(build, chain=goals.chains.gap([None] + [r.pose for r in build.robots if r.structure]))
         return best_first(self.problem, self.moves, goals, start, strained(focused(goals, group, True),
@@ -335,7 +348,7 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
     if found is None:
         found = best_first(problem, moves, goals, root, strained(lambda b: heuristic(goals, b), capacity),
                            lambda b: not b.missing and _done(problem, b), clock, capacity=capacity,
-                           nearest_first=True)
+                           rank=nearest(goals))
     if found is None:
         raise NoPlanError(_exhausted(problem, clock, capacity), proof=False)
     if improve:
