@@ -93,6 +93,21 @@ def test_without_improve_the_first_plan_is_taken_and_the_other_planner_stopped(t
 
 @pytest.mark.slow
 @pytest.mark.fd
+def test_with_a_plan_in_hand_the_answer_is_out_within_the_limit(monkeypatch, no_process_left):
+    """The cube of examples/: the assembly planner in about a second, LAMA in 12 s; the wait for LAMA's plan
+    would run to the limit, so it ends ``ANSWER_SECONDS`` before it and the plan, named and replayed, is out
+    within it."""
+    task = inchworm.load(EXAMPLES / "cube.yaml", ("paper", "bridge"))
+    monkeypatch.setattr(portfolio, "WAIT_MIN_SECONDS", 600.0)
+    start = time.monotonic()
+    result = task.plan(time_limit=8)
+    assert time.monotonic() - start < 8
+    assert result.planner == "assembly" and "Fast Downward was stopped after" in result.detail, result.detail
+    assert task.validate(result).ok
+
+
+@pytest.mark.slow
+@pytest.mark.fd
 def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_left):
     """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching
     (three cubes: no plan in 60 s; the single cube at GS 40 now plans in under 2 s)."""
