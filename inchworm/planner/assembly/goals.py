@@ -67,6 +67,10 @@ class Goals:
                                            by_group={})
         return self.by_group[group]
 
+    def groups_of(self, parts: frozenset[int] | set[int]) -> set[int]:
+        """The groups the goal ``parts`` belong to."""
+        return {self.group_of[i] for i in parts}
+
     def distance(self, group: int, cells: tuple[Cell, ...] | list[Cell]) -> int:
         field = self.groups[group].field
         return min((int(field[c]) for c in cells), default=FAR)

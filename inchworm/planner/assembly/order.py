@@ -61,7 +61,7 @@ def heuristic(goals: Goals, build: Build) -> float:
     other gaps count only a little (they still tell nearer from farther).
     """
     value = sum(goals.parts[i].weight for i in build.missing)
-    gaps = [max(0, build.distances[g] - 1) / ROBOT_LENGTH for g in {goals.group_of[i] for i in build.missing}]
+    gaps = [max(0, build.distances[g] - 1) / ROBOT_LENGTH for g in goals.groups_of(build.missing)]
     nearest = min(gaps, default=0.0)
     if goals.chains is not None and build.missing:
         nearest = max(nearest, build.chain)
@@ -179,9 +179,8 @@ def nearest(goals: Goals, group: int | None = None) -> Rank:
     def rank(build: Build) -> tuple[int, ...]:
         if build.parent is None or not build.missing:
             return (0, build.steps)
-        groups = {group} if group is not None else {goals.group_of[i] for i in build.missing}
-        fields = [goals.groups[g].field for g in groups]
-        return (min(int(f[c]) for f in fields for c in build.robots[-1].cells), build.steps)
+        groups = {group} if group is not None else goals.groups_of(build.missing)
+        return (min(goals.distance(g, build.robots[-1].cells) for g in groups), build.steps)
     return rank
 
 
@@ -281,7 +280,7 @@ class Serial:
         """``build`` with its exact distances, and the groups to try from it: the lowest first (when
         ``bottom_up``), then the nearest, at most ``SUBGOAL_CHOICES``."""
         build, _ = evaluated(self.problem, self.moves, self.goals, build, False)
-        groups = sorted({self.goals.group_of[i] for i in build.missing},
+        groups = sorted(self.goals.groups_of(build.missing),
                         key=lambda g: (self.goals.groups[g].floor if self.bottom_up else 0, build.distances[g]))
         return Level(build, groups[:SUBGOAL_CHOICES])
 
