@@ -63,6 +63,17 @@ def test_greedy_takes_the_lowest_estimate_first_and_ties_by_rank():
     assert frontier.pop() is not None, "the buckets still hold the builds (the search skips those it expanded)"
 
 
+def test_a_build_queued_again_goes_to_greedy_alone():
+    frontier = _frontier()
+    node = Node(2, "n")
+    frontier.push(1.0, node)
+    frontier.pop()
+    frontier.requeue(3.0, node, exact=True)
+    assert sum(len(bucket) for bucket in frontier.types.values()) == 1, "its bucket entry is the first one"
+    entry, explored = frontier.pop()
+    assert (entry.value, entry.exact, explored) == (3.0, True, False)
+
+
 def test_after_a_stall_every_other_build_is_drawn_by_type_until_the_estimate_falls():
     frontier = _frontier()
     for k in range(200):

@@ -52,11 +52,16 @@ class Frontier:
     order: itertools.count = field(default_factory=itertools.count)
     rng: random.Random = field(default_factory=lambda: random.Random(SEED))
 
-    def push(self, value: float, build: Build, exact: bool = False) -> None:
-        entry = Entry(value, self.rank(build), next(self.order), build, exact)
+    def push(self, value: float, build: Build) -> None:
+        """Queue a new build, for greedy and in its type's bucket."""
+        entry = Entry(value, self.rank(build), next(self.order), build, False)
         heapq.heappush(self.heap, entry)
-        if self.explore and not exact:  # an exact entry is a build queued before, already in its bucket
+        if self.explore:
             self.types.setdefault((round(value, 6), build.delivered), []).append(entry)
+
+    def requeue(self, value: float, build: Build, exact: bool = False) -> None:
+        """Queue a build taken out again under a worse estimate, for greedy only (its bucket still holds it)."""
+        heapq.heappush(self.heap, Entry(value, self.rank(build), next(self.order), build, exact))
 
     def pop(self) -> tuple[Entry, bool] | None:
         """The next entry, and whether it was drawn for exploration; None when both queues are empty."""

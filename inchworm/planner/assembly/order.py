@@ -147,7 +147,7 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             build, options = evaluated(problem, moves, goals, build, chained)
             value = estimate(build)
             if value > entry.value + 1e-9 and not explored:
-                frontier.push(value, build, exact=True)
+                frontier.requeue(value, build, exact=True)
                 continue
         closed[build.key] = build.steps
         frontier.expanded(value, explored)
@@ -191,7 +191,7 @@ def _stands(capacity: Capacity, build: Build, estimate: Estimate, h: float, fron
         return False
     value = estimate(build)
     if value > h + 1e-9:
-        frontier.push(value, build)
+        frontier.requeue(value, build)
         return False
     return True
 
