@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from inchworm.model.geometry import Pose, pose_of
+from inchworm.model.geometry import Pose
+from inchworm.model.symmetry import SYMMETRIES, Symmetry
 
 # The pinwheel cube of examples/cube.yaml: 12 canonical poses around a 5 x 5 x 6 box.
 CUBE_POSES = [
@@ -45,55 +46,29 @@ class BenchTask:
     files: dict = field(default_factory=dict, compare=False)  # name: heights [x][y] (.npy) or a trimesh mesh
 
 
-@dataclass(frozen=True)
-class Symmetry:
-    """One of the floor plan's eight symmetries: swap x and y, then mirror x, then mirror y."""
-
-    swap: bool = False
-    flip_x: bool = False
-    flip_y: bool = False
-
-    @property
-    def name(self) -> str:
-        return "-".join(n for n, on in (("swap", self.swap), ("flipx", self.flip_x), ("flipy", self.flip_y)) if on)
-
-    def size(self, size: list[int]) -> list[int]:
-        return [size[1], size[0], size[2]] if self.swap else list(size)
-
-    def points(self, points: np.ndarray, size: list[int]) -> np.ndarray:
-        """Lattice points (n, 3), integer or not, in a grid of ``size``, moved by the symmetry."""
-        out = np.array(points, dtype=float)
-        x_size, y_size, _ = self.size(size)
-        if self.swap:
-            out[:, [0, 1]] = out[:, [1, 0]]
-        if self.flip_x:
-            out[:, 0] = x_size - 1 - out[:, 0]
-        if self.flip_y:
-            out[:, 1] = y_size - 1 - out[:, 1]
-        return out
-
-    def cell(self, cell: list[int], size: list[int]) -> list[int]:
-        return [int(v) for v in np.rint(self.points(np.array([cell]), size)[0])]
-
-    def pose(self, pose: dict, size: list[int]) -> dict:
-        """A pose ``{at, axis}`` as the four cells it covers, moved, named again canonically (``pose_of``)."""
-        cells = Pose(tuple(pose["at"]), AXIS[pose["axis"]]).cells()
-        moved = pose_of([tuple(int(v) for v in c) for c in np.rint(self.points(np.array(cells), size))])
-        return dict(pose, at=list(moved.origin), axis="xyz"[moved.axis])
-
-    def box(self, box: dict, size: list[int]) -> dict:
-        corners = self.points(np.array([box["min"], box["max"]]), size)
-        return {"min": [int(v) for v in corners.min(axis=0)], "max": [int(v) for v in corners.max(axis=0)]}
-
-    def heights(self, heights: np.ndarray, size: list[int]) -> np.ndarray:
-        full = np.zeros(size[:2], dtype=float)
-        full[:heights.shape[0], :heights.shape[1]] = heights
-        full = full.T if self.swap else full
-        full = full[::-1] if self.flip_x else full
-        return np.ascontiguousarray(full[:, ::-1] if self.flip_y else full)
+def _pose(symmetry: Symmetry, pose: dict, size: list[int]) -> dict:
+    """A pose ``{at, axis}`` of a problem file, moved and named again canonically."""
+    moved = symmetry.pose(Pose(tuple(pose["at"]), AXIS[pose["axis"]]), size)
+    return dict(pose, at=list(moved.origin), axis="xyz"[moved.axis])
 
 
-SYMMETRIES = tuple(Symmetry(s, x, y) for s in (False, True) for x in (False, True) for y in (False, True))
+def _cell(symmetry: Symmetry, cell: list[int], size: list[int]) -> list[int]:
+    return list(symmetry.cell(tuple(cell), size))
+
+
+def _moved_box(symmetry: Symmetry, box: dict, size: list[int]) -> dict:
+    corners = symmetry.points(np.array([box["min"], box["max"]]), size)
+    return {"min": [int(v) for v in corners.min(axis=0)], "max": [int(v) for v in corners.max(axis=0)]}
+
+
+def _heights(symmetry: Symmetry, heights: np.ndarray, size: list[int]) -> np.ndarray:
+    full = np.zeros(size[:2], dtype=float)
+    full[:heights.shape[0], :heights.shape[1]] = heights
+    full = full.T if symmetry.swap else full
+    full = full[::-1] if symmetry.flip_x else full
+    return np.ascontiguousarray(full[:, ::-1] if symmetry.flip_y else full)
+
+
 
 
 def _aperture() -> list[dict]:
@@ -171,33 +146,33 @@ def transformed(task: BenchTask, symmetry: Symmetry) -> BenchTask:
     size = _grid_size(task.problem["grid"])
     problem = dict(task.problem)
     if isinstance(problem["grid"], list):
-        problem["grid"] = symmetry.size(size)
-    problem["apertures"] = [symmetry.pose(a, size) for a in problem["apertures"]]
+        problem["grid"] = list(symmetry.size(size))
+    problem["apertures"] = [_pose(symmetry, a, size) for a in problem["apertures"]]
     obstacles = []
     for obstacle in problem.get("obstacles", []):
         if "box" in obstacle:
-            obstacles.append({"box": symmetry.box(obstacle["box"], size)})
+            obstacles.append({"box": _moved_box(symmetry, obstacle["box"], size)})
         elif "cells" in obstacle:
-            obstacles.append({"cells": [symmetry.cell(c, size) for c in obstacle["cells"]]})
+            obstacles.append({"cells": [_cell(symmetry, c, size) for c in obstacle["cells"]]})
         else:
             obstacles.append(obstacle)
     if obstacles:
         problem["obstacles"] = obstacles
     goal = dict(problem["goal"])
     if "reach" in goal:
-        goal["reach"] = symmetry.cell(goal["reach"], size)
+        goal["reach"] = _cell(symmetry, goal["reach"], size)
     if "robots" in goal:
-        goal["robots"] = [symmetry.pose(p, size) for p in goal["robots"]]
+        goal["robots"] = [_pose(symmetry, p, size) for p in goal["robots"]]
     if isinstance(goal.get("occupied"), list):
-        goal["occupied"] = [symmetry.cell(c, size) for c in goal["occupied"]]
+        goal["occupied"] = [_cell(symmetry, c, size) for c in goal["occupied"]]
     problem["goal"] = goal
     files = {}
     for name, content in task.files.items():
         if isinstance(content, np.ndarray):
-            files[name] = symmetry.heights(content, size)
+            files[name] = _heights(symmetry, content, size)
         else:
             files[name] = content.copy()
-            files[name].vertices = symmetry.points(content.vertices, size)
+            files[name].vertices = symmetry.points(np.asarray(content.vertices, dtype=float), size)
             if symmetry.swap ^ symmetry.flip_x ^ symmetry.flip_y:
                 files[name].invert()  # a reflection turns the faces inside out
     suffix = f"-{symmetry.name}" if symmetry.name else ""

@@ -16,10 +16,11 @@ from inchworm.compiler.naming import name_steps
 from inchworm.errors import LimitError, NoPlanError
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.model.problem import Problem
+from inchworm.model.symmetry import IDENTITY, Canonical, canonical, schema_index
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import Outcome, search
-from inchworm.planner.assembly.tiling import tiled
 from inchworm.planner.assembly.pipeline import pipelined
+from inchworm.planner.assembly.tiling import tiled
 from inchworm.planner.assembly.transit import Moves
 from inchworm.planner.base import Found, PlanOptions
 from inchworm.progress import Progress
@@ -59,8 +60,11 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     start = time.monotonic()
     left = options.remaining()
     deadline = None if left is None else start + left
-    problem = task.problem
-    moves = Moves.of(problem, canonical_schemas(build_schemas(task.specs)))
+    schemas = canonical_schemas(build_schemas(task.specs))
+    # the statics' reasons name poses, so with statics the search keeps the task's own frame
+    frame = Canonical(task.problem, IDENTITY) if options.statics else canonical(task.problem, schemas)
+    problem = frame.problem
+    moves = Moves.of(problem, schemas)
     if options.statics:  # scipy's sparse solvers, only when asked for
         from inchworm.planner.assembly.capacity import Capacity, stands
     capacity = Capacity.of(problem, task.physics) if options.statics else None
@@ -83,7 +87,8 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
                 timing = "; its re-timed order would overload the frame, so the search's order is kept"
     finally:
         progress.done()
-    steps = name_steps(task.actions, task.variant, problem, actions)
+    index = schema_index(schemas)
+    steps = name_steps(task.actions, task.variant, task.problem, [frame.back(a, index) for a in actions])
     seconds = time.monotonic() - start
     return Found(tuple(steps), "assembly",
                  f"the assembly planner in {seconds:.2f} s ({outcome.delivered} robots delivered, "
