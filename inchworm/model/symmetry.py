@@ -81,11 +81,9 @@ def _schema_key(schema: Schema, symmetry: Symmetry) -> tuple:
             shifted["occupied"], shifted["supported"], schema.becomes_structure)
 
 
-def _keeps_schemas(schemas: tuple[Schema, ...], symmetry: Symmetry, axes: set[int]) -> bool:
-    """Every movement schema, and every insertion along an aperture's axis, maps onto one of the set."""
-    used = [s for s in schemas if not s.draws_robot or s.aperture_axis in axes]
-    keys = {_schema_key(s, IDENTITY) for s in schemas}
-    return all(_schema_key(s, symmetry) in keys for s in used)
+def _keeps_schemas(schemas: tuple[Schema, ...], symmetry: Symmetry, axes: set[int], keys: set[tuple]) -> bool:
+    """Every movement schema, and every insertion along an aperture's axis, maps onto one of the set (``keys``)."""
+    return all(_schema_key(s, symmetry) in keys for s in schemas if not s.draws_robot or s.aperture_axis in axes)
 
 
 def _keeps_apertures(problem: Problem, symmetry: Symmetry) -> bool:
@@ -161,7 +159,8 @@ def schema_index(schemas: tuple[Schema, ...]) -> dict[tuple, Schema]:
 def symmetries_kept(problem: Problem, schemas: tuple[Schema, ...]) -> list[Symmetry]:
     """The symmetries under which ``problem``'s image has the same plans, moved: they keep its schemas and apertures."""
     axes = {a.pose.axis for a in problem.apertures}
-    return [s for s in SYMMETRIES if _keeps_schemas(schemas, s, axes) and _keeps_apertures(problem, s)]
+    keys = set(schema_index(schemas))
+    return [s for s in SYMMETRIES if _keeps_apertures(problem, s) and _keeps_schemas(schemas, s, axes, keys)]
 
 
 def canonical(problem: Problem, schemas: tuple[Schema, ...]) -> Canonical:
