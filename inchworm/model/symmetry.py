@@ -68,6 +68,7 @@ class Symmetry:
         return pose_of([self.cell(c, size) for c in pose.cells()])
 
 
+CELL_PARTS = ("before", "after", "free", "occupied", "supported")  # a schema's cells, as offsets
 SYMMETRIES = tuple(Symmetry(s, x, y) for s in (False, True) for x in (False, True) for y in (False, True))
 IDENTITY = SYMMETRIES[0]
 
@@ -124,9 +125,6 @@ def _key(problem: Problem) -> tuple:
     goal = problem.goal
     return ([(a.pose, a.closed) for a in problem.apertures], problem.size, goal.reach or (), goal.poses, goal.occupied,
             problem.structure, [sorted(r.cells) for r in problem.transit], [sorted(r.cells) for r in problem.failed])
-
-
-CELL_PARTS = ("before", "after", "free", "occupied", "supported")
 
 
 @dataclass(frozen=True)
