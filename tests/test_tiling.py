@@ -9,6 +9,7 @@ import pytest
 
 import inchworm
 from inchworm.model.geometry import Pose
+from inchworm.planner.assembly import covered_share
 from inchworm.planner.assembly.tiling import tile, tiled
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -63,6 +64,22 @@ def test_cells_under_a_goal_pose_are_not_tiled_again(tmp_path):
     assert guided is not None
     assert set(guided.goal.poses) == {Pose((5, 2, 0), 0), Pose((5, 3, 0), 0)}
     assert guided.goal.occupied == ((9, 2, 0),)
+    assert covered_share(inchworm.load(path, PACKS).problem, guided) == 8 / 9
+
+
+def test_a_tiling_that_leaves_most_cells_over_gets_a_share_of_the_time_as_small(tmp_path):
+    """A letter's strokes tile into a pose and cells left over: the tiled goal is little help, and its fixed
+    poses may be the ones no rider reaches, so its search gets the share of the time its poses cover."""
+    path = tmp_path / "stroke.yaml"
+    stroke = [[5, 2, z] for z in range(6)] + [[6, 2, 5], [7, 2, 5]]  # a post 6 tall with a short arm
+    path.write_text("grid: [12, 6, 8]\nrobots: 6\napertures: [{at: [0, 0, 1], axis: x}]\n"
+                    f"goal: {{occupied: {stroke}}}\n")
+    problem = inchworm.load(path, PACKS).problem
+    guided = tiled(problem)
+    assert guided is not None and len(guided.goal.poses) == 1
+    assert covered_share(problem, guided) == 0.5
+    exact = inchworm.load(write(cube(12, 2, "cells"), tmp_path), PACKS).problem
+    assert covered_share(exact, tiled(exact)) == 1.0
 
 
 def test_the_tiled_problem_keeps_what_the_goal_asks(tmp_path):
