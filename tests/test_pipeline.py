@@ -14,6 +14,7 @@ from conftest import EXAMPLES
 import inchworm
 from inchworm.model.geometry import Pose, pose_of
 from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.model.symmetry import canonical, schema_index
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import (
@@ -44,10 +45,14 @@ goal: {robots: [{at: [14, 5, 1], axis: z}]}
 
 @pytest.fixture(scope="module")
 def cube():
+    """The cube's task, its moves and the search's plan, searched as the planner does: in the canonical frame."""
     task = inchworm.load(EXAMPLES / "cube.yaml", PACKS)
-    moves = Moves.of(task.problem, canonical_schemas(build_schemas(task.specs)))
-    outcome = search(task.problem, moves, goals_of(task.problem, moves), None)
-    return task, moves, outcome.actions
+    schemas = canonical_schemas(build_schemas(task.specs))
+    frame = canonical(task.problem, schemas)
+    searched = Moves.of(frame.problem, schemas)
+    outcome = search(frame.problem, searched, goals_of(frame.problem, searched), None)
+    index = schema_index(schemas)
+    return task, Moves.of(task.problem, schemas), [frame.back(a, index) for a in outcome.actions]
 
 
 def makespan(actions) -> int:
