@@ -74,6 +74,19 @@ def test_every_copy_has_one_canonical_frame(base, tmp_path):
     assert all(image == images[0] for image in images)
 
 
+def test_copies_that_differ_only_in_their_obstacles_meet_in_one_frame(tmp_path):
+    """Aperture and goal on the line y = 3 of a grid 7 wide: mirror y keeps them, so the obstacles decide."""
+    images = []
+    for y in (1, 5):
+        path = tmp_path / f"block{y}.yaml"
+        path.write_text("grid: [10, 7, 3]\nrobots: 3\napertures: [{at: [0, 3, 1], axis: x}]\n"
+                        f"obstacles: [{{cells: [[5, {y}, 0]]}}]\ngoal: {{reach: [8, 3, 0]}}\n")
+        task = inchworm.load(path, PACKS)
+        images.append(canonical(task.problem, _schemas(task)))
+    assert images[0].symmetry == IDENTITY and images[1].symmetry == Symmetry(flip_y=True)
+    assert _plain(images[0].problem) == _plain(images[1].problem)
+
+
 @pytest.mark.slow
 def test_every_copy_of_a_cube_gets_the_same_plan_after_the_same_search(tmp_path):
     answers = set()

@@ -96,13 +96,19 @@ def _keeps_apertures(problem: Problem, symmetry: Symmetry) -> bool:
     return True
 
 
-def moved(problem: Problem, symmetry: Symmetry) -> Problem:
-    """``problem`` under ``symmetry``, every tuple sorted, so that equal images are equal to the last order."""
+def _moved_obstacles(problem: Problem, symmetry: Symmetry) -> np.ndarray:
+    """The obstacle cells under ``symmetry``, (n, 3), in the order of sorted cells (x, then y, then z)."""
+    cells = symmetry.points(np.array(list(problem.obstacles), dtype=np.int64).reshape(-1, 3), problem.size)
+    return cells[np.lexsort((cells[:, 2], cells[:, 1], cells[:, 0]))]
+
+
+def moved(problem: Problem, symmetry: Symmetry, obstacles: bool = True) -> Problem:
+    """``problem`` under ``symmetry``, every tuple sorted, so that equal images are equal to the last order
+    (without ``obstacles``, the obstacles are left as they are: for comparing images by ``_key`` alone)."""
     size = problem.size
     cell = lambda c: symmetry.cell(c, size)
     pose = lambda p: symmetry.pose(p, size)
     robot = lambda r: SiteRobot(r.name, tuple(cell(c) for c in r.cells))
-    obstacles = symmetry.points(np.array(sorted(problem.obstacles), dtype=np.int64).reshape(-1, 3), size)
     named = sorted(zip(map(pose, problem.structure), problem.structure_names or [""] * len(problem.structure)))
     goal = problem.goal
     return replace(
@@ -110,7 +116,8 @@ def moved(problem: Problem, symmetry: Symmetry) -> Problem:
         size=symmetry.size(size),
         apertures=tuple(sorted((Aperture(pose(a.pose), a.closed) for a in problem.apertures),
                                key=lambda a: (a.pose, a.closed))),
-        obstacles=frozenset(sorted(map(tuple, obstacles.tolist()))),
+        obstacles=frozenset(map(tuple, _moved_obstacles(problem, symmetry).tolist())) if obstacles
+        else problem.obstacles,
         structure=tuple(p for p, _ in named),
         structure_names=tuple(n for _, n in named) if problem.structure_names else (),
         goal=Goal(None if goal.reach is None else cell(goal.reach), tuple(sorted(map(cell, goal.occupied))),
@@ -164,8 +171,8 @@ def symmetries_kept(problem: Problem, schemas: tuple[Schema, ...]) -> list[Symme
 def canonical(problem: Problem, schemas: tuple[Schema, ...]) -> Canonical:
     """The least image of ``problem`` (by ``_key``, then its obstacles) under the symmetries that keep its schemas
     and apertures; the identity first among equals."""
-    images = [(moved(problem, s), s) for s in symmetries_kept(problem, schemas)]
-    least = min(_key(image) for image, _ in images)
-    tied = [(image, s) for image, s in images if _key(image) == least]
-    image, symmetry = min(tied, key=lambda pair: sorted(pair[0].obstacles)) if len(tied) > 1 else tied[0]
-    return Canonical(image, symmetry)
+    keys = [(_key(moved(problem, s, obstacles=False)), s) for s in symmetries_kept(problem, schemas)]
+    least = min(key for key, _ in keys)
+    tied = [s for key, s in keys if key == least]
+    symmetry = min(tied, key=lambda s: _moved_obstacles(problem, s).tolist()) if len(tied) > 1 else tied[0]
+    return Canonical(moved(problem, symmetry), symmetry)
