@@ -10,6 +10,7 @@ import shutil
 import sys
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 import inchworm
@@ -188,3 +189,4 @@ def test_the_inverse_undoes_each_symmetry():
         cell = (rng.randrange(7), rng.randrange(5), rng.randrange(4))
         there = symmetry.cell(cell, (7, 5, 4))
         assert symmetry.inverse.cell(there, symmetry.size((7, 5, 4))) == cell
+        assert tuple(symmetry.points(np.array([cell]), (7, 5, 4))[0]) == there, "one rule, point by point or in bulk"

@@ -51,11 +51,10 @@ class Symmetry:
         return out
 
     def cell(self, cell: Cell, size: tuple[int, ...] | list[int]) -> Cell:
-        x, y, z = cell
-        if self.swap:
-            x, y = y, x
+        """One lattice point, moved: ``offset``, then back into the grid along each mirrored axis."""
+        x, y, z = self.offset(cell)
         x_size, y_size, _ = self.size(size)
-        return (x_size - 1 - x if self.flip_x else x, y_size - 1 - y if self.flip_y else y, z)
+        return (x + x_size - 1 if self.flip_x else x, y + y_size - 1 if self.flip_y else y, z)
 
     def offset(self, vector: Cell) -> Cell:
         """A difference of two cells, moved (no grid needed)."""
