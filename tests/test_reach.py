@@ -138,8 +138,8 @@ def test_a_pose_goal_names_the_nearest_pose_along_its_axis():
 @pytest.mark.slow
 def test_every_goal_called_unreachable_has_no_plan_by_exhaustive_search(tmp_path):
     """Fast Downward's blind A* through the translator, never our FDR (it prunes with the same relaxation)."""
-    confirmed, reachable, open_ = 0, 0, 0
-    for task in random_tasks(40, seed=18, directory=tmp_path):
+    confirmed, by_robots, reachable, open_ = 0, 0, 0, 0
+    for task in random_tasks(50, seed=18, directory=tmp_path):
         line = unreachable_reason(task.problem, task.specs, seconds=None)
         if line is None:
             reachable += 1
@@ -152,13 +152,14 @@ def test_every_goal_called_unreachable_has_no_plan_by_exhaustive_search(tmp_path
             found = plan_task(task, options)
         except NoPlanError:
             confirmed += 1
+            by_robots += "can be placed" in line
             continue
         except LimitError:
             open_ += 1
             continue
         raise AssertionError(f"{task.problem.path}: called unreachable ({line}), but Fast Downward found "
                              f"{len(found.steps)} steps:\n" + Path(task.problem.path).read_text())
-    assert confirmed >= CHECKED - 3 and reachable >= 8, (confirmed, reachable, open_)
+    assert confirmed >= CHECKED - 3 and reachable >= 8 and by_robots >= 3, (confirmed, by_robots, reachable, open_)
 
 
 def test_plan_refuses_an_unreachable_goal_in_one_line_with_exit_1(tmp_path):
@@ -327,6 +328,61 @@ def test_every_site_goal_called_unreachable_has_no_plan_by_exhaustive_search(tmp
                                  f"{len(found.steps)} steps:\n" + Path(task.problem.path).read_text())
         planned += 1
     assert confirmed >= 8 and planned >= 8 and failed >= 3 and closed >= 6, (confirmed, planned, failed, closed)
+
+
+# One line robot, one robot in transit on it, and a robot dead on the only aperture: nobody else comes in.
+SHUT_OUT = """
+grid: [17, 3, 5]
+robots: 6
+apertures:
+  - {at: [0, 0, 1], axis: x}
+structure:
+  - {name: r1, at: [4, 0, 0], axis: x}
+transit:
+  - {name: r3, at: [4, 0, 1], axis: x}
+failed:
+"""
+BLIND = PlanOptions(planner="fd", search="astar-blind", via="pddl", time_limit=60)
+
+
+@pytest.mark.fd
+def test_a_robot_dead_on_the_only_aperture_leaves_too_few_robots_to_place(tmp_path, cli):
+    """The goal takes two more line robots; only the one in transit is left. Blind search exhausts the site;
+    one robot's worth nearer, it plans; with the dead robot off the aperture, robots enter and nothing is proven."""
+    dead = "  - {name: r2, at: [0, 0, 1], axis: x}\n"
+    far = _site(tmp_path, SHUT_OUT + dead + "goal:\n  reach: [15, 0, 0]\n", "far.yaml")
+    line = ("no plan: reaching any point next to (15, 0, 0) with paper takes more than 1 robot placed as structure, "
+            "and only 1 robot can be placed (transit robot r3; none of the 6 outside can enter by the aperture at "
+            "(0, 0, 1)); nearest reachable with them: (11, 0, 0) (4 steps away)")
+    assert unreachable_reason(far.problem, far.specs) == line
+    with pytest.raises(NoPlanError) as exhausted:
+        plan_task(far, BLIND)
+    assert exhausted.value.proof
+    run = cli("plan", far.problem.path, "-o", tmp_path / "out", "--time-limit", "30")
+    assert run.returncode == ExitCode.NO_PLAN and run.stderr.strip().splitlines() == [line], run.stderr
+    near = _site(tmp_path, SHUT_OUT + dead + "goal:\n  reach: [11, 0, 0]\n", "near.yaml")
+    assert unreachable_reason(near.problem, near.specs) is None
+    assert near.validate(plan_task(near, BLIND).steps).ok
+    aside = _site(tmp_path, SHUT_OUT + "  - {name: r2, at: [12, 2, 0], axis: x}\ngoal:\n  reach: [15, 0, 0]\n",
+                  "aside.yaml")
+    assert unreachable_reason(aside.problem, aside.specs) is None
+
+
+@pytest.mark.fd
+def test_more_goal_poses_left_than_robots_to_place_has_no_plan(tmp_path):
+    """Two goal poses: the transit robot's own, and the next line robot's; the aperture closed."""
+    text = SHUT_OUT.replace("axis: x}\nstructure", "axis: x, closed: true}\nstructure").replace("failed:\n", "")
+    task = _site(tmp_path, text + "goal:\n  robots:\n    - {at: [8, 0, 0], axis: x}\n"
+                 "    - {at: [4, 0, 1], axis: x}\n")
+    assert unreachable_reason(task.problem, task.specs) == (
+        "no plan: 2 goal poses are not held by the structure, and only 1 robot can be placed (transit robot r3; "
+        "none of the 6 outside can enter by the aperture at (0, 0, 1))")
+    with pytest.raises(NoPlanError) as exhausted:
+        plan_task(task, BLIND)
+    assert exhausted.value.proof
+    one = _site(tmp_path, text + "goal:\n  robots:\n    - {at: [8, 0, 0], axis: x}\n", "one.yaml")
+    assert unreachable_reason(one.problem, one.specs) is None
+    assert one.validate(plan_task(one, BLIND).steps).ok
 
 
 def test_the_box_gives_the_whole_grids_fixpoint_on_a_site(tmp_path):

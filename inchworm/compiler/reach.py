@@ -10,7 +10,9 @@ closed apertures insert nothing, failed robots are obstacles) and adds two thing
   within two action reaches of a side of the box inside the grid: the same fixpoint as on the
   whole grid (docs/assembly.md, "Why an unreachable goal has no plan"), at the cost of the
   box the reach spans rather than of the whole grid (a floor slab for ``paper``);
-- ``unreachable_reason``: one line when the relaxation proves that a goal part never holds.
+- ``unreachable_reason``: one line when the relaxation proves that a goal part never holds, with
+  the robots the site has left to place (``Budget``): a goal part that no chain of that many
+  placements reaches never holds either.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from inchworm.compiler.reachability import Layout, Reach, Space, layouts_of, relaxed_reach, space_of
+from inchworm.compiler.reachability import Budget, Layout, Reach, Space, layouts_of, relaxed_reach, space_of
 from inchworm.compiler.variants import (
     DIRECTED_ANGLES, VARIANTS, LiftedAction, Variant, angle_names, lifted_actions, pose_reps,
 )
@@ -122,34 +124,36 @@ def _needs_nothing(layouts: tuple[Layout, ...]) -> bool:
     return any(not (lay.mover or lay.supported or lay.occupied or lay.before) for lay in layouts)
 
 
-BoxStop = Callable[[np.ndarray, np.ndarray, np.ndarray, Space, np.ndarray], bool]
+BoxStop = Callable[[np.ndarray, np.ndarray, np.ndarray, Space, np.ndarray, bool], bool]
 
 
 def _box_watch(space: Space, size: np.ndarray, low: np.ndarray, high: np.ndarray, margin: np.ndarray,
                stop: BoxStop | None, touched: list[bool]):
     """relaxed_reach's ``stop`` in a box: a new fact near a side inside the grid (noted in ``touched``),
     or the caller's ``stop``."""
-    def ask(transit: np.ndarray, support: np.ndarray, poses: np.ndarray, fresh: np.ndarray) -> bool:
+    def ask(transit: np.ndarray, support: np.ndarray, poses: np.ndarray, fresh: np.ndarray, entered: bool) -> bool:
         coords = space.coords(fresh)
         near_low, near_high = _near_sides(size, low, high, coords, coords, margin)
         if (near_low | near_high).any():
             touched.append(True)
             return True
-        return stop is not None and stop(transit, support, poses, space, low)
+        return stop is not None and stop(transit, support, poses, space, low, entered)
 
     return ask
 
 
 def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
-                stop: BoxStop | None = None, max_actions: int | None = None) -> tuple[Reach | None, np.ndarray]:
+                stop: BoxStop | None = None, max_actions: int | None = None, budget: Budget | None = None
+                ) -> tuple[Reach | None, np.ndarray]:
     """``relaxed_reach`` in a box that gives the same fixpoint as the whole grid; and the box's low corner.
 
     The box starts around the apertures and the structure; when a fact comes within two action
     reaches (per axis) of one of its sides inside the grid, the exploration is abandoned and
     the box extended to the grid's end on that side. ``stop(transit, supported, poses, space,
-    low)`` may end the exploration early; its masks are over the box's padded ``space``, whose
+    low, entered)`` may end the exploration early; its masks are over the box's padded ``space``, whose
     cell (0, 0, 0) is the grid's ``low``. None instead of a Reach when a box would hold more than
     ``max_actions`` candidate ground actions (lifted actions x cells): the memory it would take.
+    ``budget``: relaxed_reach's.
     """
     layouts = layouts_of(actions, variant)
     margin = 2 * _reach_per_axis(layouts) + ROBOT_LENGTH
@@ -166,7 +170,7 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
         boxed = problem if (low == 0).all() and (high == size - 1).all() else crop(problem, low, high)
         touched: list[bool] = []
         ask = _box_watch(space_of(boxed, layouts, variant), size, low, high, margin, stop, touched)
-        reach = relaxed_reach(boxed, actions, variant, ask)
+        reach = relaxed_reach(boxed, actions, variant, ask, budget)
         if not touched:
             return reach, low
         first, last = _fact_bounds(reach)
@@ -333,6 +337,39 @@ def reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str) -
     return f"no plan: {subject} {first.name}{more} with {packs} from {_apertures(problem)}; {tail}"
 
 
+def _robots_left(problem: Problem, placements: int, entered: bool) -> str:
+    """Who the robots a site has left to place are, and why no more come."""
+    names = [r.name for r in problem.transit]
+    shown = ", ".join(names[:NEAREST_SHOWN]) + (f" and {len(names) - NEAREST_SHOWN} more"
+                                                if len(names) > NEAREST_SHOWN else "")
+    who = [f"transit robot{'s' * (len(names) > 1)} {shown}"] if names else []
+    if entered:
+        who.append(f"{problem.robots} outside")
+    elif problem.robots == 0:
+        who.append("no robot is outside")
+    else:
+        where = [point(a.pose.origin) for a in problem.apertures]
+        who.append(f"none of the {problem.robots} outside can enter by the aperture{'s' * (len(where) > 1)} at "
+                   + ", ".join(where))
+    return f"only {placements} robot{'s' * (placements != 1)} can be placed ({'; '.join(who)})"
+
+
+def budget_reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str, placements: int,
+                  entered: bool) -> str:
+    """The one line when the goal part takes more placements in a chain than the site has robots for."""
+    first = missing[0]
+    more = f" (and {len(missing) - 1} more goal part{'s' * (len(missing) > 2)})" if len(missing) > 1 else ""
+    what = f"putting a robot at {first.name}" if first.poses else f"reaching {first.name}"
+    closest, steps = nearest(found, first)
+    tail = ""
+    if closest:
+        shown = ", ".join(closest[:NEAREST_SHOWN]) + (f" and {len(closest) - NEAREST_SHOWN} more"
+                                                       if len(closest) > NEAREST_SHOWN else "")
+        tail = f"; nearest reachable with them: {shown} ({steps} step{'s' * (steps != 1)} away)"
+    return (f"no plan: {what}{more} with {packs} takes more than {placements} robot{'s' * (placements != 1)} "
+            f"placed as structure, and {_robots_left(problem, placements, entered)}{tail}")
+
+
 def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
     """The goal parts that hold in no state the relaxation reaches (meaningful when ``found.complete``)."""
     return [part for part in goal_parts(problem) if not part.holds(found)]
@@ -359,20 +396,54 @@ def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_lef
     parts = goal_parts(problem)
     if not parts:
         return None
+    budget = Budget(len(problem.transit), problem.robots)
+    empty = goal_left(problem)
+    if empty.robots > budget.placements(entered=True):
+        return f"no plan: {empty.text}, and {_robots_left(problem, budget.placements(entered=True), True)}"
     cpu_deadline = None if seconds is None else time.process_time() + seconds
     wall_deadline = None if time_left is None else time.monotonic() + max(time_left, 0.0) * PRECHECK_SHARE
 
-    def stop(transit, support, poses, space, low) -> bool:
+    def stop(transit, support, poses, space, low, entered) -> bool:
         if cpu_deadline is not None and time.process_time() > cpu_deadline:
             return True
         if wall_deadline is not None and time.monotonic() > wall_deadline:
             return True
+        if not entered and empty.robots > budget.on_site:  # only the fixpoint can say whether robots enter
+            return False
         return all(_part_holds(p, PRECHECK, (transit, support, poses), space, low) for p in parts)
 
     actions = lifted_actions(specs, PRECHECK)
-    reach, low = boxed_reach(problem, actions, PRECHECK, stop, None if seconds is None else PRECHECK_ACTIONS)
+    reach, low = boxed_reach(problem, actions, PRECHECK, stop, None if seconds is None else PRECHECK_ACTIONS,
+                             budget)
     if reach is None or not reach.complete:
         return None
     found = _reach_map(problem, reach, low, PRECHECK)
     missing = missing_parts(problem, found)
-    return reason(problem, found, missing, pack_label(specs)) if missing else None
+    robots = budget.placements(reach.entered)
+    if missing and reach.held_back:
+        return budget_reason(problem, found, missing, pack_label(specs), robots, reach.entered)
+    if missing:
+        return reason(problem, found, missing, pack_label(specs))
+    if empty.robots > robots:
+        return f"no plan: {empty.text}, and {_robots_left(problem, robots, reach.entered)}"
+    return None
+
+
+@dataclass(frozen=True)
+class GoalLeft:
+    """The robots the goal still needs at least: one per goal pose the structure does not hold, and one per
+    ROBOT_LENGTH goal cells it does not hold."""
+
+    robots: int
+    text: str
+
+
+def goal_left(problem: Problem) -> GoalLeft:
+    held = {c for pose in problem.structure for c in pose.cells()}
+    poses = [p for p in dict.fromkeys(problem.goal.poses) if p not in problem.structure]
+    cells = [c for c in dict.fromkeys(problem.goal.occupied) if c not in held]
+    by_cells = -(-len(cells) // ROBOT_LENGTH)
+    if len(poses) >= by_cells:
+        return GoalLeft(len(poses), f"{len(poses)} goal pose{'s' * (len(poses) != 1)} "
+                                    f"{'are' if len(poses) != 1 else 'is'} not held by the structure")
+    return GoalLeft(by_cells, f"{len(cells)} goal cells are not held by the structure, {by_cells} robots' worth")

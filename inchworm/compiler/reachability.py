@@ -11,6 +11,12 @@ counts its preconditions not yet reached. When a fact is first reached, the acti
 enable are found by subtracting the precondition's offset from the fact's index (the grid
 is padded, so no offset wraps); those whose count drops to zero fire and add their effects.
 Actions and facts never reached are exactly what the FDR writer leaves out.
+
+With a ``Budget`` of robots, placements (actions whose mover becomes structure) are held back
+in stages: every other action fires at once, and the placements found ready fire together
+when nothing else is left, one stage each. A fact first reached in stage k needs k placements
+in a chain (h_max counting placements); the exploration stops after as many stages as there
+are robots to place. Sound: docs/assembly.md, "Robots to place".
 """
 
 from __future__ import annotations
@@ -137,6 +143,9 @@ class Reach:
     start: np.ndarray | None = None  # cells the site's transit robots hold at the start (None: no site robots)
     vacated: np.ndarray | None = None  # of those, the cells some action may leave
     start_poses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # per transit robot: its pose
+    stages: int = 0  # with a budget: the placement stages fired
+    held_back: bool = False  # with a budget: placements were ready when the robots to place ran out
+    entered: bool = False  # some robot from outside may enter
 
     @cached_property
     def held(self) -> np.ndarray:
@@ -215,6 +224,7 @@ class _Program:
     leave_used: np.ndarray  # (layouts, 4) bool: which entries of ``leave`` are cells it leaves
     after_pose: np.ndarray  # (layouts, 2): cell delta and angle of its final at_robot
     structure: np.ndarray  # per layout: the mover becomes structure
+    draws: np.ndarray  # per layout: a robot enters from outside
 
     @staticmethod
     def of(problem: Problem, layouts: tuple[Layout, ...], space: Space, fixed: np.ndarray) -> _Program:
@@ -256,6 +266,7 @@ class _Program:
             leave_used=np.array([[k < len(lay.leave) for k in range(4)] for lay in layouts], dtype=bool).reshape(-1, 4),
             after_pose=array([[space.delta(lay.after[0]), lay.after[1]] for lay in layouts]).reshape(-1, 2),
             structure=np.array([lay.structure for lay in layouts], dtype=bool),
+            draws=np.array([lay.draws for lay in layouts], dtype=bool),
         )
 
 
@@ -285,13 +296,25 @@ def _count_down(missing: np.ndarray, hits: np.ndarray) -> np.ndarray:
     return distinct[missing[distinct] == 0]
 
 
-# (transit, supported, poses) so far, and the padded cells of the layer's new facts -> stop now
-Stop = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], bool]
+# (transit, supported, poses) so far, the padded cells of the layer's new facts, whether a robot may enter -> stop now
+Stop = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool], bool]
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The robots a plan may still place: those in transit on site, and those outside once one can enter."""
+
+    on_site: int
+    outside: int
+
+    def placements(self, entered: bool) -> int:
+        return self.on_site + (self.outside if entered else 0)
 
 
 def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
-                  stop: Stop | None = None) -> Reach:
-    """The fixpoint; ``stop`` is asked after every layer and may end the exploration early (``complete`` False)."""
+                  stop: Stop | None = None, budget: Budget | None = None) -> Reach:
+    """The fixpoint; ``stop`` is asked after every layer and may end the exploration early (``complete`` False);
+    with a ``budget``, the fixpoint of at most its placements in a chain."""
     layouts = layouts_of(actions, variant)
     space = space_of(problem, layouts, variant)
     fixed = _fixed(problem, space)
@@ -315,17 +338,25 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     newly = {"transit": start_cells, "support": begin, "connector": np.concatenate([begin, start_cells]),
              "empty": np.zeros(0, np.int64)}
     new_poses = np.unique(start_poses)
-    now = np.flatnonzero(program.fit & (missing == 0))
+    ready = np.flatnonzero(program.fit & (missing == 0))
+    now = ready[:0]
+    waiting: list[np.ndarray] = []  # placements ready, held back for the next stage
     fired = []
-    layers = 0
-    complete = True
+    layers = stages = 0
+    complete, entered = True, False
     while True:
         touched = [(newly[kind][:, None] + needs[None, :]).ravel() for kind, needs in program.needs.items()]
         for angle, needs in enumerate(program.pose_needs):
             at = new_poses[new_poses % space.angles == angle] // space.angles
             touched.append((at[:, None] + needs[None, :]).ravel())
         hit = np.concatenate(touched)
-        now = np.concatenate([now, _count_down(missing, hit[program.fit[hit]])])
+        ready = np.concatenate([ready, _count_down(missing, hit[program.fit[hit]])])
+        entered = entered or bool(program.draws[ready // cells].any())
+        if budget is not None:
+            placing = program.structure[ready // cells]
+            waiting.append(ready[placing])
+            ready = ready[~placing]
+        now = np.concatenate([now, ready])
         fired.append(now)
         layout, origin = np.divmod(now, cells)
         final = origin[:, None] + program.after[layout]
@@ -340,17 +371,23 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
                  "connector": _first(connector, np.concatenate([new_t, new_s]), scratch), "empty": new_e}
         pose = (origin + program.after_pose[layout, 0]) * space.angles + program.after_pose[layout, 1]
         new_poses = _first(poses, pose, scratch)
+        now = ready = now[:0]
         if not (len(new_t) or len(new_s) or len(new_poses) or len(new_e)):
-            break
+            held = np.concatenate(waiting) if waiting else now
+            if budget is None or not len(held) or stages >= budget.placements(entered):
+                break
+            now, waiting, stages = held, [], stages + 1
+            layers += 1
+            continue
         if stop is not None and stop(transit, support, poses,
-                                     np.concatenate([new_t, new_s, new_poses // space.angles])):
+                                     np.concatenate([new_t, new_s, new_poses // space.angles]), entered):
             complete = False
             break
-        now = now[:0]
         layers += 1
     reached = np.sort(np.concatenate(fired))
     layout, origin = np.divmod(reached, cells)
     bounds = np.searchsorted(layout, np.arange(len(layouts) + 1))
     origins = tuple(origin[bounds[i]:bounds[i + 1]] for i in range(len(layouts)))
+    held_back = any(len(w) for w in waiting)
     return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete,
-                 start if site else None, vacated if site else None, start_poses)
+                 start if site else None, vacated if site else None, start_poses, stages, held_back, entered)
