@@ -13,6 +13,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, fields, replace
+from functools import lru_cache
 
 from inchworm.errors import InputError, Position, quote
 
@@ -68,7 +69,12 @@ def parse(settings: Sequence[str], where: str) -> dict[str, int]:
 
 
 def _from_environment() -> Limits:
-    text = os.environ.get(ENVIRONMENT, "")
+    return _from_text(os.environ.get(ENVIRONMENT, ""))
+
+
+@lru_cache(maxsize=8)
+def _from_text(text: str) -> Limits:
+    """The defaults with ``INCHWORM_LIMITS``'s text applied, parsed once per text (every plan line reads them)."""
     return replace(Limits(), **parse([s for s in text.split(",") if s.strip()], f"<{ENVIRONMENT}>"))
 
 

@@ -314,12 +314,17 @@ def _apertures(problem: Problem) -> str:
     text = "the aperture at " + where[0] if len(where) == 1 else \
         "the apertures at " + ", ".join(where[:-1]) + " and " + where[-1]
     text += " (no robot is outside to enter)" if problem.robots == 0 and problem.open_apertures else ""
-    names = [r.name for r in problem.transit]
-    if names:
-        shown = ", ".join(names[:NEAREST_SHOWN]) + (f" and {len(names) - NEAREST_SHOWN} more"
-                                                    if len(names) > NEAREST_SHOWN else "")
-        text += f" and transit robot{'s' * (len(names) > 1)} {shown}"
+    if problem.transit:
+        text += f" and {_transit_robots(problem)}"
     return text
+
+
+def _transit_robots(problem: Problem) -> str:
+    """``transit robots r5, r6, r7 and 2 more``."""
+    names = [r.name for r in problem.transit]
+    shown = ", ".join(names[:NEAREST_SHOWN]) + (f" and {len(names) - NEAREST_SHOWN} more"
+                                                if len(names) > NEAREST_SHOWN else "")
+    return f"transit robot{'s' * (len(names) > 1)} {shown}"
 
 
 def reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str) -> str:
@@ -339,10 +344,7 @@ def reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str) -
 
 def _robots_left(problem: Problem, placements: int, entered: bool) -> str:
     """Who the robots a site has left to place are, and why no more come."""
-    names = [r.name for r in problem.transit]
-    shown = ", ".join(names[:NEAREST_SHOWN]) + (f" and {len(names) - NEAREST_SHOWN} more"
-                                                if len(names) > NEAREST_SHOWN else "")
-    who = [f"transit robot{'s' * (len(names) > 1)} {shown}"] if names else []
+    who = [_transit_robots(problem)] if problem.transit else []
     if entered:
         who.append(f"{problem.robots} outside")
     elif problem.robots == 0:

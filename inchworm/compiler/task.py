@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from inchworm import limits
@@ -36,6 +37,11 @@ class CompiledTask:
     physics: Physics = DEFAULT_PHYSICS  # the packs' then the problem's ``physics:`` over the defaults
 
     def reader(self) -> PlanReader:
+        """One reader per task: it indexes the lifted actions by name once, not for every plan line."""
+        return self._reader
+
+    @cached_property
+    def _reader(self) -> PlanReader:
         return PlanReader(self.variant, self.actions)
 
     def steps(self, plan: StepsLike) -> list[Step]:
