@@ -269,44 +269,68 @@ def _target_poses(parts: tuple[Part, ...]) -> dict[Pose, None]:
     return targets
 
 
-def _at(mask: np.ndarray, cells: np.ndarray) -> np.ndarray:
-    """``mask`` at each of ``cells`` (any shape ending in 3, padded coordinates)."""
-    return mask[cells[..., 0], cells[..., 1], cells[..., 2]]
-
-
 @dataclass(frozen=True)
 class _Padded:
-    """The world masks of the scaffold search, padded by ``masks.pad``, and where the rails are."""
+    """The world masks of the scaffold search, padded by ``masks.pad`` and flattened, and where the rails are.
+
+    Cells are flat indices into the padded grid, so an offset is one number to add."""
 
     masks: WorldMasks
-    rails: np.ndarray
+    free: np.ndarray  # flat free_ok
+    grip: np.ndarray  # flat grip_ok
+    rails: np.ndarray  # flat: may be gripped, never entered
+    strides: np.ndarray  # (3,) flat steps per axis
 
     @staticmethod
     def of(problem: Problem, pad: int) -> _Padded:
         masks = WorldMasks.of(problem, pad)
-        return _Padded(masks, masks.grip_ok & ~masks.free_ok)
+        _, y, z = masks.free_ok.shape
+        free, grip = masks.free_ok.ravel(), masks.grip_ok.ravel()
+        return _Padded(masks, free, grip, grip & ~free, np.array([y * z, z, 1], dtype=np.int64))
 
-    def fits(self, padded: np.ndarray, template: _Carrying) -> np.ndarray:
-        """Which of the robots at ``padded`` origins ``template`` may place: body clear, grips possible."""
-        ok = _at(self.masks.free_ok, padded[:, None, :] + template.body[None]).all(axis=1)
-        ok &= _at(self.masks.grip_ok, padded[:, None, :] + template.gripped[None]).all(axis=1)
+    def flat(self, cells: np.ndarray) -> np.ndarray:
+        """Flat indices of (n, 3) padded cells or offsets."""
+        return cells @ self.strides
+
+    def fits(self, at: np.ndarray, template: _FlatCarrying) -> np.ndarray:
+        """Which of the robots at flat origins ``at`` ``template`` may place: body clear, grips possible."""
+        ok = self.free[at[:, None] + template.body[None]].all(axis=1)
+        ok &= self.grip[at[:, None] + template.gripped[None]].all(axis=1)
         return ok
 
-    def rail_bits(self, padded: np.ndarray, template: _Carrying) -> np.ndarray:
-        """Per robot at ``padded``: bit k set when ``template``'s gripped cell k is a rail."""
-        on_rail = _at(self.rails, padded[:, None, :] + template.gripped[None])
+    def rail_bits(self, at: np.ndarray, template: _FlatCarrying) -> np.ndarray:
+        """Per robot at flat ``at``: bit k set when ``template``'s gripped cell k is a rail."""
+        on_rail = self.rails[at[:, None] + template.gripped[None]]
         return (on_rail * (1 << np.arange(len(template.gripped)))).sum(axis=1)
 
-    def carriers(self, base: np.ndarray, template: _Carrying, rail_bits: int) -> list[np.ndarray]:
-        """(origin, axis) rows of the robots that hold ``template``'s other grips for the robots at ``base``."""
+    def carriers(self, base: np.ndarray, at: np.ndarray, carriers: list[tuple[Pose, np.ndarray]]
+                 ) -> list[np.ndarray]:
+        """(origin, axis) rows of the robots that hold a template's other grips for the robots at padded ``base``
+        (flat ``at``): ``carriers`` are the template's, each with its cells' flat offsets."""
         found = []
-        for carrier in template.carriers(rail_bits):
-            cells = base[:, None, :] + np.array(carrier.cells(), dtype=np.int64)[None]
-            good = _at(self.masks.free_ok, cells).all(axis=1)
+        for carrier, cells in carriers:
+            good = self.free[at[:, None] + cells[None]].all(axis=1)
             if good.any():
                 found.append(np.column_stack([base[good] + np.array(carrier.origin) - self.masks.pad,
                                               np.full(int(good.sum()), carrier.axis)]))
         return found
+
+
+@dataclass(frozen=True)
+class _FlatCarrying:
+    """A ``_Carrying`` with its offsets as flat steps in one padded grid, and its carriers by rail bits."""
+
+    body: np.ndarray
+    gripped: np.ndarray
+    grips: int
+    carrying: _Carrying
+    by_rails: dict[int, list[tuple[Pose, np.ndarray]]] = field(default_factory=dict, compare=False)
+
+    def carriers(self, rail_bits: int, grid: _Padded) -> list[tuple[Pose, np.ndarray]]:
+        if rail_bits not in self.by_rails:
+            self.by_rails[rail_bits] = [(q, grid.flat(np.array(q.cells(), dtype=np.int64)))
+                                        for q in self.carrying.carriers(rail_bits)]
+        return self.by_rails[rail_bits]
 
 
 @dataclass
@@ -318,24 +342,29 @@ class _ChainSearch:
     seen: np.ndarray  # (3, X, Y, Z) int32
     rails: int | None = None  # the first depth at which the rails alone carried a placement
     slots: np.ndarray = field(init=False, repr=False)  # scratch for one_of_each, one per pose
+    flat: tuple[list[_FlatCarrying], ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.slots = np.zeros(self.seen.size, dtype=np.int64)
+        self.flat = tuple([_FlatCarrying(self.grid.flat(t.body), self.grid.flat(t.gripped), len(t.gripped), t)
+                           for t in ts] for ts in self.templates)
 
     def carriers_of(self, origins: np.ndarray, axis: int, depth: int) -> np.ndarray:
         """The new carriers (origin, axis) of the poses at ``origins`` along ``axis``, labelled ``depth``."""
         new = []
         padded = origins + self.grid.masks.pad
-        for t in self.templates[axis]:
-            ok = self.grid.fits(padded, t)
+        at = self.grid.flat(padded)
+        for t in self.flat[axis]:
+            ok = self.grid.fits(at, t)
             if not ok.any():
                 continue
-            held = padded[ok]
-            bits = self.grid.rail_bits(held, t)
+            held, held_at = padded[ok], at[ok]
+            bits = self.grid.rail_bits(held_at, t)
             for rail_bits in np.unique(bits):
-                if rail_bits == (1 << len(t.gripped)) - 1 and self.rails is None:
+                if rail_bits == (1 << t.grips) - 1 and self.rails is None:
                     self.rails = depth
-                new += self.grid.carriers(held[bits == rail_bits], t, int(rail_bits))
+                same = bits == rail_bits
+                new += self.grid.carriers(held[same], held_at[same], t.carriers(int(rail_bits), self.grid))
         return self.label(new, depth)
 
     def label(self, new: list[np.ndarray], depth: int) -> np.ndarray:
