@@ -319,23 +319,29 @@ def _apertures(problem: Problem) -> str:
     return text
 
 
+def _some(items: list[str]) -> str:
+    """``a, b, c and 2 more``: the first NEAREST_SHOWN items, and how many are left out."""
+    left = len(items) - NEAREST_SHOWN
+    return ", ".join(items[:NEAREST_SHOWN]) + (f" and {left} more" if left > 0 else "")
+
+
 def _transit_robots(problem: Problem) -> str:
     """``transit robots r5, r6, r7 and 2 more``."""
-    names = [r.name for r in problem.transit]
-    shown = ", ".join(names[:NEAREST_SHOWN]) + (f" and {len(names) - NEAREST_SHOWN} more"
-                                                if len(names) > NEAREST_SHOWN else "")
-    return f"transit robot{'s' * (len(names) > 1)} {shown}"
+    return f"transit robot{'s' * (len(problem.transit) > 1)} {_some([r.name for r in problem.transit])}"
+
+
+def _more_parts(missing: list[Part]) -> str:
+    """`` (and 2 more goal parts)`` after the first part named, when more are missing."""
+    return f" (and {len(missing) - 1} more goal part{'s' * (len(missing) > 2)})" if len(missing) > 1 else ""
 
 
 def reason(problem: Problem, found: ReachMap, missing: list[Part], packs: str) -> str:
     """The one line: the first part no build reaches, the packs, the apertures, the nearest reachable points."""
     first = missing[0]
-    more = f" (and {len(missing) - 1} more goal part{'s' * (len(missing) > 2)})" if len(missing) > 1 else ""
+    more = _more_parts(missing)
     subject = "no robot can lie at" if first.poses else "no connector can reach"
     closest, steps = nearest(found, first)
-    shown = ", ".join(closest[:NEAREST_SHOWN])
-    if len(closest) > NEAREST_SHOWN:
-        shown += f" and {len(closest) - NEAREST_SHOWN} more"
+    shown = _some(closest)
     what = f"nearest reachable pose along {'xyz'[first.poses[0].axis]}" if first.poses else "nearest reachable"
     tail = f"{what}: {shown} ({steps} step{'s' * (steps != 1)} away)" if closest else \
         f"{what}: none"
@@ -360,14 +366,12 @@ def budget_reason(problem: Problem, found: ReachMap, missing: list[Part], packs:
                   entered: bool) -> str:
     """The one line when the goal part takes more placements in a chain than the site has robots for."""
     first = missing[0]
-    more = f" (and {len(missing) - 1} more goal part{'s' * (len(missing) > 2)})" if len(missing) > 1 else ""
+    more = _more_parts(missing)
     what = f"putting a robot at {first.name}" if first.poses else f"reaching {first.name}"
     closest, steps = nearest(found, first)
     tail = ""
     if closest:
-        shown = ", ".join(closest[:NEAREST_SHOWN]) + (f" and {len(closest) - NEAREST_SHOWN} more"
-                                                       if len(closest) > NEAREST_SHOWN else "")
-        tail = f"; nearest reachable with them: {shown} ({steps} step{'s' * (steps != 1)} away)"
+        tail = f"; nearest reachable with them: {_some(closest)} ({steps} step{'s' * (steps != 1)} away)"
     return (f"no plan: {what}{more} with {packs} takes more than {placements} robot{'s' * (placements != 1)} "
             f"placed as structure, and {_robots_left(problem, placements, entered)}{tail}")
 
