@@ -16,6 +16,7 @@ from inchworm.errors import NoPlanError
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.model.problem import Problem, load_problem
 from inchworm.model.site import site_after, site_text
+from inchworm.planner import PlanOptions, find_plan
 from inchworm.planner.assembly.goals import goals_of
 from inchworm.planner.assembly.order import search
 from inchworm.planner.assembly.pipeline import Leg, deliveries
@@ -164,12 +165,17 @@ def test_every_aperture_closed_a_robot_in_transit_finishes_the_reach(floor, tmp_
 
 
 def test_every_aperture_closed_and_the_robot_in_transit_cannot_reach_says_so(floor, tmp_path):
-    """The reason holds: the one robot that can move never touches a point next to the target."""
+    """The reason holds: the one robot that can move never touches a point next to the target. The pre-check's
+    robot count says so first; the assembly planner's own search, asked alone, ends exhausted."""
     task, result = floor
     path = _site(task, result, 4, tmp_path / "site.yaml", jammed=(0,))
     site_task = inchworm.load(path, FLOOR.actions)
-    with pytest.raises(NoPlanError) as failure:
+    with pytest.raises(NoPlanError) as proven:
         site_task.plan(planner="assembly")
+    assert proven.value.proof
+    assert "takes more than 1 robot placed as structure, and only 1 robot can be placed" in str(proven.value)
+    with pytest.raises(NoPlanError) as failure:
+        find_plan(site_task, PlanOptions(planner="assembly"), precheck=False)
     assert str(failure.value).startswith("assembly: no plan that delivers one robot at a time from the site as it "
                                          "stands (1 robot in transit, 1 of 1 apertures closed) (")
     site = site_task.problem

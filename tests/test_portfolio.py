@@ -14,6 +14,7 @@ import pytest
 
 import inchworm
 from conftest import EXAMPLES, ROOT, child_processes
+from inchworm.compiler.reach import unreachable_reason
 from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
 from inchworm.planner import portfolio
 from inchworm.planner.portfolio import Failure, failure
@@ -120,14 +121,16 @@ def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_le
 
 @pytest.mark.fd
 def test_a_proof_of_no_plan_answers_no_plan(write_file, no_process_left):
-    # One robot cannot reach the far corner, though robots without number could: the relaxation that
-    # plan runs first (docs/assembly.md) lets it through, and the planners must prove it.
-    task = inchworm.load(write_file("lonely.yaml", """
-        grid: 6
-        robots: 1
-        apertures: [{at: [0, 0, 1], axis: x}]
-        goal: {reach: [5, 5, 0]}
-    """))
+    # Three robots cannot reach a point two cells beside the aperture in a room this low, though the
+    # relaxation that plan runs first (docs/assembly.md), robot count included, lets it through: the
+    # planners must prove it (a random room of tests/test_reach.py's generator, seed 99).
+    task = inchworm.load(write_file("corner.yaml", """
+        grid: [6, 5, 4]
+        robots: 3
+        apertures: [{at: [3, 0, 1], axis: y}]
+        goal: {reach: [1, 1, 1]}
+    """), ["paper"])
+    assert unreachable_reason(task.problem, task.specs, seconds=None) is None
     with pytest.raises(NoPlanError, match=r"exhausted .*\(Fast Downward, under auto\)") as raised:
         task.plan(time_limit=60)
     assert raised.value.proof
