@@ -143,7 +143,6 @@ class Reach:
     start: np.ndarray | None = None  # cells the site's transit robots hold at the start (None: no site robots)
     vacated: np.ndarray | None = None  # of those, the cells some action may leave
     start_poses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # per transit robot: its pose
-    stages: int = 0  # with a budget: the placement stages fired
     held_back: bool = False  # with a budget: placements were ready when the robots to place ran out
     entered: bool = False  # some robot from outside may enter
 
@@ -351,9 +350,10 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
             touched.append((at[:, None] + needs[None, :]).ravel())
         hit = np.concatenate(touched)
         ready = np.concatenate([ready, _count_down(missing, hit[program.fit[hit]])])
-        entered = entered or bool(program.draws[ready // cells].any())
+        kinds = ready // cells
+        entered = entered or bool(program.draws[kinds].any())
         if budget is not None:
-            placing = program.structure[ready // cells]
+            placing = program.structure[kinds]
             waiting.append(ready[placing])
             ready = ready[~placing]
         now = np.concatenate([now, ready])
@@ -390,4 +390,4 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     origins = tuple(origin[bounds[i]:bounds[i + 1]] for i in range(len(layouts)))
     held_back = any(len(w) for w in waiting)
     return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete,
-                 start if site else None, vacated if site else None, start_poses, stages, held_back, entered)
+                 start if site else None, vacated if site else None, start_poses, held_back, entered)

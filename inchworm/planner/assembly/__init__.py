@@ -28,8 +28,8 @@ from inchworm.progress import Progress
 PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the parallel schedule
 PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the minimum
 PIPELINE_MIN_SECONDS = 0.75
-TILED_SHARE = 0.5  # of the time left, for the goal's cells tiled by poses before the cells as given, times the
-TILED_SECONDS = 60.0  # share of the cells the tiling covers; the same without a time limit
+TILED_SHARE = 0.5  # of the time left (times the share it covers), for the goal's cells tiled by poses first
+TILED_SECONDS = 60.0  # the same without a time limit
 
 if TYPE_CHECKING:
     from inchworm.compiler.task import CompiledTask

@@ -322,7 +322,6 @@ class _FlatCarrying:
 
     body: np.ndarray
     gripped: np.ndarray
-    grips: int
     carrying: _Carrying
     by_rails: dict[int, list[tuple[Pose, np.ndarray]]] = field(default_factory=dict, compare=False)
 
@@ -346,7 +345,7 @@ class _ChainSearch:
 
     def __post_init__(self) -> None:
         self.slots = np.zeros(self.seen.size, dtype=np.int64)
-        self.flat = tuple([_FlatCarrying(self.grid.flat(t.body), self.grid.flat(t.gripped), len(t.gripped), t)
+        self.flat = tuple([_FlatCarrying(self.grid.flat(t.body), self.grid.flat(t.gripped), t)
                            for t in ts] for ts in self.templates)
 
     def carriers_of(self, origins: np.ndarray, axis: int, depth: int) -> np.ndarray:
@@ -361,7 +360,7 @@ class _ChainSearch:
             held, held_at = padded[ok], at[ok]
             bits = self.grid.rail_bits(held_at, t)
             for rail_bits in np.unique(bits):
-                if rail_bits == (1 << t.grips) - 1 and self.rails is None:
+                if rail_bits == (1 << len(t.gripped)) - 1 and self.rails is None:
                     self.rails = depth
                 same = bits == rail_bits
                 new += self.grid.carriers(held[same], held_at[same], t.carriers(int(rail_bits), self.grid))
