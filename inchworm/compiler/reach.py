@@ -30,7 +30,7 @@ from inchworm.compiler.variants import (
     DIRECTED_ANGLES, VARIANTS, LiftedAction, Variant, angle_names, lifted_actions, pose_reps,
 )
 from inchworm.dsl.spec import ActionSpec
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, robots_to_hold
 from inchworm.model.problem import Aperture, Goal, Problem, SiteRobot
 
 PRECHECK = VARIANTS["caco"]  # every variant reaches the same configurations; caco has the fewest actions
@@ -448,7 +448,7 @@ def goal_left(problem: Problem) -> GoalLeft:
     held = {c for pose in problem.structure for c in pose.cells()}
     poses = [p for p in dict.fromkeys(problem.goal.poses) if p not in problem.structure]
     cells = [c for c in dict.fromkeys(problem.goal.occupied) if c not in held]
-    by_cells = -(-len(cells) // ROBOT_LENGTH)
+    by_cells = robots_to_hold(0, len(cells))
     if len(poses) >= by_cells:
         return GoalLeft(len(poses), f"{len(poses)} goal pose{'s' * (len(poses) != 1)} "
                                     f"{'are' if len(poses) != 1 else 'is'} not held by the structure")

@@ -173,3 +173,9 @@ def unpowered_bar(anchors: Collection[Cell], bars: Sequence[Sequence[Cell]]) -> 
                 powered.add(other)
                 queue.append(other)
     return next((k for k in range(len(bars)) if k not in powered), None)
+
+
+def robots_to_hold(poses: int, cells: int) -> int:
+    """The fewest robots that hold ``poses`` distinct goal poses and ``cells`` goal cells: one per pose, and one per
+    ROBOT_LENGTH cells."""
+    return max(poses, -(-cells // ROBOT_LENGTH))

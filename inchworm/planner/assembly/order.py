@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from inchworm.errors import LimitError, NoPlanError
-from inchworm.model.geometry import ROBOT_LENGTH
+from inchworm.model.geometry import ROBOT_LENGTH, robots_to_hold
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.model.state import State, goal_reached
@@ -73,7 +73,7 @@ def robots_needed(goals: Goals, missing: frozenset[int]) -> int:
     poses = sum(1 for i in missing if goals.parts[i].pose is not None)
     cells = sum(1 for i in missing if goals.parts[i].pose is None and goals.parts[i].weight)
     reach = any(goals.parts[i].pose is None and not goals.parts[i].weight for i in missing)
-    return max(poses, math.ceil(cells / ROBOT_LENGTH), int(reach))
+    return max(robots_to_hold(poses, cells), int(reach))
 
 
 @dataclass
