@@ -63,12 +63,18 @@ def dask_cluster(tmp_path_factory):
                                "--nthreads", "1", "--nworkers", "2", "--memory-limit", "0", "--no-dashboard"],
                               **common)
     try:
-        deadline = time.monotonic() + 60
-        while not address_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.2)
         import json
 
-        address = json.loads(address_file.read_text())["address"]
+        def written() -> dict | None:  # the scheduler creates the file before it writes it
+            try:
+                return json.loads(address_file.read_text())
+            except (FileNotFoundError, json.JSONDecodeError):
+                return None
+
+        deadline = time.monotonic() + 60
+        while written() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        address = (written() or {}).get("address", "")
         assert address.startswith("tcp://127.0.0.1:")
         yield address
     finally:
