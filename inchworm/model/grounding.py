@@ -85,6 +85,11 @@ class GroundAction:
     def before_pose(self) -> Pose | None:
         return pose_of(self.before) if self.schema.before else None
 
+    @cached_property
+    def after_pose(self) -> Pose:
+        """The pose the mover (or the robot inserted) lies at afterwards."""
+        return pose_of(self.after)
+
 
 def _uses_v(spec: ActionSpec) -> bool:
     cells = spec.after_cells() + spec.free + spec.occupied + spec.supported

@@ -91,15 +91,19 @@ class Problem:
 
     def forbidden(self, cell: Cell) -> str:
         """Why no robot may ever stand on ``cell`` whatever the robots do, or '' when one may."""
-        if not self.inside(cell):
+        x, y, z = cell
+        sx, sy, sz = self.size
+        if not (0 <= x < sx and 0 <= y < sy and 0 <= z < sz):
             return "outside the grid"
-        if cell in self.failed_cells:
-            return f"failed robot {self.failed_cells[cell]}"
-        if cell in self.obstacles:
-            return "an obstacle"
-        if cell in self.anchors:
-            return "an aperture's rail"
-        return ""
+        return self.blocked.get(cell, "")
+
+    @cached_property
+    def blocked(self) -> dict[Cell, str]:
+        """The cells inside the grid no robot may stand on, each with why: failed robots, obstacles, rails."""
+        found = dict.fromkeys(self.anchors, "an aperture's rail")
+        found.update(dict.fromkeys(self.obstacles, "an obstacle"))
+        found.update((cell, f"failed robot {name}") for cell, name in self.failed_cells.items())
+        return found
 
     @cached_property
     def failed_cells(self) -> dict[Cell, str]:

@@ -17,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from inchworm.model.geometry import Cell, Pose, pose_of
+from inchworm.model.geometry import Cell, Pose
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
@@ -126,11 +126,11 @@ class Options:
 def frontier_distances(goals: Goals, poses: Iterable[Pose], known: tuple[int, ...] | None = None) -> tuple[int, ...]:
     """Per goal group, the distance from the nearest cell of ``poses`` (or ``known``, when nearer)."""
     cells = np.array([c for pose in poses for c in pose.cells()], dtype=np.int64).reshape(-1, 3)
-    found = []
-    for g, group in enumerate(goals.groups):
-        d = int(group.field[cells[:, 0], cells[:, 1], cells[:, 2]].min()) if len(cells) else FAR
-        found.append(d if known is None else min(d, known[g]))
-    return tuple(found)
+    if not len(cells):
+        found = [FAR] * len(goals.groups)
+    else:
+        found = goals.fields[:, cells[:, 0], cells[:, 1], cells[:, 2]].min(axis=1).tolist()
+    return tuple(found) if known is None else tuple(map(min, found, known))
 
 
 def placed_chain(goals: Goals, build: Build, options: Options) -> int:
@@ -141,7 +141,7 @@ def placed_chain(goals: Goals, build: Build, options: Options) -> int:
     wanted = Wanted.of(goals, build.missing)
     best = FAR
     for _, _, action in options.placements:
-        pose = pose_of(action.after)
+        pose = action.after_pose
         if wanted.blocks(pose):
             continue
         if wanted.parked(pose):
@@ -255,7 +255,7 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, optio
         return f"d{number}" if source.waited is None else source.waited.name
 
     for source, pose, action in options.placements:
-        if not wanted.blocks(pose_of(action.after)):
+        if not wanted.blocks(action.after_pose):
             offer(source, Robot(name(source), action.after, True), pose, action)
     for source in options.sources:
         for pose in source.paths.poses():

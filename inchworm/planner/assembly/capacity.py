@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from inchworm.dsl.physics import CAPACITY, Physics
-from inchworm.model.geometry import Pose, pose_of
+from inchworm.model.geometry import Pose
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.model.state import Robot, State, Step
@@ -86,7 +86,7 @@ class Capacity:
         base = tuple(r for r in parent.robots if r is not waited)
         start = None if waited is None else waited.pose
         for action in delivery.trip:
-            pose = pose_of(action.after)
+            pose = action.after_pose
             key = (parent.key, start, pose)
             if key not in self.rides:
                 self.rides[key] = self.verdict(State(base + (Robot(MOVER, action.after, False),), ()))

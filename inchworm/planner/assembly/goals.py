@@ -57,6 +57,7 @@ class Goals:
     groups: tuple[Group, ...]
     group_of: tuple[int, ...]  # the group of each part
     chains: Chains | None  # scaffold lengths to the goal's parts; None without parts
+    fields: np.ndarray  # (groups, X, Y, Z): every group's field, which is a view of its row
     by_group: dict[int, Goals] = field(default_factory=dict, compare=False, repr=False)  # of_group's, computed
 
     def of_group(self, problem: Problem, moves: Moves, group: int) -> Goals:
@@ -161,13 +162,15 @@ def goals_of(problem: Problem, moves: Moves) -> Goals:
     groups: list[Group] = []
     group_of = [0] * len(parts)
     masks = WorldMasks.of(problem, 1)
+    fields = np.empty((len(keys),) + problem.size, dtype=np.int32)
     for members in keys.values():
         cells = frozenset().union(*(_sources(problem, moves, parts[i]) for i in members))
         for i in members:
             group_of[i] = len(groups)
         floor = min(c[2] for i in members for c in parts[i].cells) if cells else 0
-        groups.append(Group(tuple(members), distance_field(problem, cells, masks), floor))
-    return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, parts) if parts else None)
+        fields[len(groups)] = distance_field(problem, cells, masks)
+        groups.append(Group(tuple(members), fields[len(groups)], floor))
+    return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, parts) if parts else None, fields)
 
 
 def _covering(cells: tuple[Cell, ...]) -> list[Pose]:

@@ -23,7 +23,7 @@ from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from inchworm.model.geometry import Cell, Pose, pose_of
+from inchworm.model.geometry import Cell, Pose
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves, applies, carrying, lifted, transit_graph
@@ -36,7 +36,7 @@ def deliveries(actions: Sequence[GroundAction]) -> Iterator[list[GroundAction]]:
     a robot that was already in transit (its mover is not where the previous step left a robot)."""
     current: list[GroundAction] = []
     for action in actions:
-        if current and (action.schema.draws_robot or action.before_pose != pose_of(current[-1].after)):
+        if current and (action.schema.draws_robot or action.before_pose != current[-1].after_pose):
             yield current
             current = []
         current.append(action)
@@ -49,7 +49,7 @@ def _steps_to(goal: Pose, edges: dict[Pose, list[GroundAction]]) -> dict[Pose, i
     into: dict[Pose, list[Pose]] = {}
     for pose, actions in edges.items():
         for action in actions:
-            into.setdefault(pose_of(action.after), []).append(pose)
+            into.setdefault(action.after_pose, []).append(pose)
     togo = {goal: 0}
     queue = deque([goal])
     while queue:
@@ -77,12 +77,12 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
         label[start] = (0, None, None)
         layer.add(start)
     else:
-        starts = [a for a in entries if pose_of(a.after) in togo]
+        starts = [a for a in entries if a.after_pose in togo]
         if not starts:
             return None
-        length, first = 1 + min(togo[pose_of(a.after)] for a in starts), 1
+        length, first = 1 + min(togo[a.after_pose] for a in starts), 1
         for action in starts:
-            pose, at = pose_of(action.after), ready(latest, Step(action))
+            pose, at = action.after_pose, ready(latest, Step(action))
             if 1 + togo[pose] == length and (pose not in label or at < label[pose][0]):
                 label[pose] = (at, action, None)
                 layer.add(pose)
@@ -90,7 +90,7 @@ def earliest_trip(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
         following: set[Pose] = set()
         for pose in layer:
             for action in edges[pose]:
-                reached = pose_of(action.after)
+                reached = action.after_pose
                 if togo.get(reached) != length - steps - 1:
                     continue
                 at = ready(latest, Step(action), label[pose][0])
@@ -121,7 +121,7 @@ class Leg:
         last = delivery[-1] if delivery[-1].schema.becomes_structure else None
         trip = delivery[:-1] if last is not None else delivery
         source = None if delivery[0].schema.draws_robot else delivery[0].before_pose
-        goal = pose_of(trip[-1].after) if trip else source
+        goal = trip[-1].after_pose if trip else source
         return Leg(goal, last, ((last or trip[-1]).after, last is not None), source)
 
 

@@ -137,7 +137,7 @@ def _explore(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], queue
         if horizon is not None and depth[pose] > horizon:
             continue
         for action in moves_from(problem, moves, pose, occupancy):
-            reached = pose_of(action.after)
+            reached = action.after_pose
             if reached not in depth and reached not in known:
                 depth[reached] = depth[pose] + 1
                 if parent is not None:
@@ -174,7 +174,7 @@ def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot])
     depth: dict[Pose, int] = {}
     queue: deque[Pose] = deque()
     for action in entries(problem, moves, occupancy):
-        pose = pose_of(action.after)
+        pose = action.after_pose
         if pose not in depth:
             parent[pose], depth[pose] = (None, action), 1
             queue.append(pose)
@@ -196,12 +196,12 @@ def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
     to; from ``start`` (a robot lying there, not in ``occupancy``) no insertion, the moves out of what it reaches."""
     starts = entries(problem, moves, occupancy) if start is None else []
     edges: dict[Pose, list[GroundAction]] = {}
-    queue = deque(pose_of(a.after) for a in starts) if start is None else deque([start])
+    queue = deque(a.after_pose for a in starts) if start is None else deque([start])
     while queue:
         pose = queue.popleft()
         if pose not in edges:
             edges[pose] = moves_from(problem, moves, pose, occupancy)
-            queue.extend(pose_of(a.after) for a in edges[pose] if pose_of(a.after) not in edges)
+            queue.extend(a.after_pose for a in edges[pose] if a.after_pose not in edges)
     return starts, edges
 
 
