@@ -173,8 +173,7 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
             def repair():
                 done = loaded.repair(list(plan), at=k, fail=faults.fail, jam=faults.jam, planner=planner,
                                      time_limit=limit)
-                assert loaded.at_site(done.site).validate(done.steps).ok
-                fixed["kept"], fixed["replanned"] = done.kept, done.replanned
+                fixed["done"], fixed["kept"], fixed["replanned"] = done, done.kept, done.replanned
                 return done.steps
 
             def scratch():
@@ -185,6 +184,8 @@ def run_faults(task: BenchTask, directory: Path, per_kind: int, limit: float, rn
                                                  pipeline=False).steps
 
             mine, theirs, quick = answer(repair), answer(scratch), answer(first)
+            if "done" in fixed:  # checked again from its own site file, outside the time measured
+                assert loaded.at_site(fixed["done"].site).validate(fixed["done"].steps).ok
             fault = ", ".join([f"fail {n}" for n in faults.fail] + [f"jam {j}" for j in faults.jam])
             row = {"task": task.name, "gs": task.gs, "kind": kind, "at": k, "fault": fault,
                    "plan_length": result.length, "remaining": result.length - k,
