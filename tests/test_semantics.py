@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import itertools
 import random
 
 import pytest
 from inchworm.authoring.differential import compare_with_translator, random_walk
 from inchworm.compiler.variants import VARIANTS
+from inchworm.dsl.packs import load_actions
+from inchworm.model.geometry import Pose
 from inchworm.simulator import check_global, initial_state
+from sites import random_sites
 
 # A rail along x at z=0, a line continuing it, a post on the line and a pillar: every paper
 # action (vertical ones included) can apply somewhere.
@@ -65,3 +69,67 @@ def test_global_check_catches_a_disconnected_robot(make_problem):
     floating = Robot("r1", ((0, 3, 4), (1, 3, 4), (2, 3, 4), (3, 3, 4)), False)
     state = State(initial_state(problem).robots + (floating,), ())
     assert "not connected" in check_global(problem, state)
+
+
+def _every_pose(problem, occupancy):
+    """Every pose of the grid whose cells are inside, clear of obstacles and rails, and free of robots."""
+    x, y, z = problem.size
+    for origin in itertools.product(range(x), range(y), range(z)):
+        for axis in range(3):
+            pose = Pose(origin, axis)
+            if all(not problem.forbidden(c) and c not in occupancy for c in pose.cells()):
+                yield pose
+
+
+# Moves that touch a connector ahead (a transit robot's too): the shipped packs have no occupied cell off the mover.
+TOUCHING_PACK = """
+actions:
+  - name: nudge
+    description: one step forward, touching whatever connector lies ahead
+    employable: [x, y]
+    displacement: "+1u"
+    axis: "+u"
+    supported: "1..4u -1w"
+    occupied: "5u"
+    becomes: transit
+  - name: settle
+    description: one step forward, staying as structure against the connector ahead
+    employable: [x, y]
+    displacement: "+1u"
+    axis: "+u"
+    supported: "1..4u -1w"
+    occupied: "5u"
+    becomes: structure
+"""
+
+
+@pytest.mark.parametrize("packs", [("paper",), ("paper", "bridge"), ("paper", "touching.yaml")])
+def test_the_planners_flat_lattice_agrees_with_the_simulators_local_rules(packs, make_problem, tmp_path):
+    """Every transit move and placement the assembly planner finds on its flat lattice is one that the
+    simulator's local_failure accepts, and none it accepts is missed: from every free pose of rooms with
+    structure, robots in transit, failed robots and closed apertures."""
+    from inchworm.model.grounding import build_schemas, canonical_schemas
+    from inchworm.planner.assembly.transit import Moves, applies, carrying
+
+    (tmp_path / "touching.yaml").write_text(TOUCHING_PACK)
+    specs = load_actions(tuple(str(tmp_path / p) if p.endswith(".yaml") else p for p in packs))
+    sites = [make_problem(WORLD)] + list(random_sites(10, 31, specs, tmp_path))
+    assert any(site.failed for site in sites) and any(site.transit for site in sites)
+    applicable = {"transit": 0, "placements": 0}
+    for site in sites:
+        moves = Moves.of(site, canonical_schemas(build_schemas(specs)))
+        lattice = moves.lattice(site)
+        for state in [initial_state(site)] + [s for _, s in random_walk(site, specs, initial_state(site), 6,
+                                                                          random.Random(5))]:
+            occupancy = state.occupancy()
+            codes = lattice.codes(occupancy)
+            for pose in _every_pose(site, occupancy):
+                for kind, tables, schemas in (("transit", lattice.transit, moves.transit),
+                                              ("placements", lattice.placements, moves.placements)):
+                    fast = [(s, reached) for _, s, reached in lattice.applicable(codes, [pose], tables)]
+                    with carrying(pose, occupancy) as view:
+                        slow = [s for s in schemas[pose.axis] if applies(site, moves.at(s, pose.origin), view)]
+                    assert [s for s, _ in fast] == slow, (site.path, pose)
+                    assert all(reached == moves.at(s, pose.origin).after_pose for s, reached in fast)
+                    applicable[kind] += len(slow)
+    assert applicable["transit"] >= 200 and applicable["placements"] >= 30, applicable

@@ -1,27 +1,35 @@
 """Robot paths: one robot in transit over a structure that stands still.
 
 The transit graph of a structure has a node per pose a transit robot may lie at and an
-edge per ground transit action whose local preconditions hold there, checked by the
-simulator's ``local_failure`` (the one semantics). Insertions at the apertures are its
-sources, so a breadth-first search gives every pose's shortest path from outside; a robot
-already in transit on the site is searched from its own pose instead, over the structure
-without its own cells.
+edge per ground transit action whose local preconditions hold there. Insertions at the
+apertures are its sources (checked by the simulator's ``local_failure``), so a breadth-first
+search gives every pose's shortest path from outside; a robot already in transit on the site
+is searched from its own pose instead, over the structure without its own cells.
+
+The moves out of a whole layer of that search, and the placements from every pose reached,
+are checked at once on a flat copy of the grid (``Lattice``): each cell holds three bits (it
+may be entered, it is supported, it holds a connector), and each schema's cells, read from
+the grounding (the one semantics), are offsets into it that ask for one bit each. These are
+``local_failure``'s rules, cell for cell; ``tests/test_frontier.py`` checks that the two agree.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Collection, Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 
-from inchworm.model.geometry import Cell, Pose, pose_of
+import numpy as np
+
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of
 from inchworm.model.grounding import GroundAction, Schema, ground
 from inchworm.model.problem import Problem
 from inchworm.model.state import Robot, State, Step, local_failure
 
 _WAITING = State((), ("next",))  # what an insertion's check needs: a robot waiting outside
 MOVER = "mover"
+ENTER, GRIP, HOLD = 1, 2, 4  # a cell's bits: it may be entered (free), it is supported, it holds a connector
 
 
 @dataclass(frozen=True)
@@ -32,6 +40,15 @@ class Moves:
     transit: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
     placements: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
     grounded: dict[tuple[int, Cell], GroundAction] = field(default_factory=dict, compare=False, repr=False)
+    lattices: dict[tuple, Lattice] = field(default_factory=dict, compare=False, repr=False)
+
+    def lattice(self, problem: Problem) -> Lattice:
+        """``problem``'s grid, obstacles and rails as a flat lattice with these moves' tables, made once."""
+        key = (problem.size, problem.obstacles, problem.apertures)
+        found = self.lattices.get(key)
+        if found is None:
+            found = self.lattices[key] = Lattice.of(problem, self)
+        return found
 
     def at(self, schema: Schema, origin: Cell) -> GroundAction:
         """``schema`` grounded at ``origin``, made once per search (its cells are computed on first use, then kept)."""
@@ -55,19 +72,6 @@ class Moves:
 
 def applies(problem: Problem, action: GroundAction, occupancy: Mapping[Cell, Robot]) -> bool:
     return local_failure(problem, _WAITING, Step(action), occupancy) is None
-
-
-def held(problem: Problem, schema: Schema, origin: Cell, occupancy: Mapping[Cell, Robot]) -> bool:
-    """A quick necessary condition, before ``applies`` decides: every cell gripped as supported is."""
-    ox, oy, oz = origin
-    anchors = problem.anchors
-    for dx, dy, dz in schema.supported:
-        cell = (ox + dx, oy + dy, oz + dz)
-        if cell not in anchors:
-            robot = occupancy.get(cell)
-            if robot is None or not robot.structure:
-                return False
-    return True
 
 
 @contextmanager
@@ -110,6 +114,7 @@ class Paths:
     parent: dict[Pose, tuple[Pose | None, GroundAction]]  # an insertion's pose has no parent pose
     depth: dict[Pose, int]  # steps from outside, the insertion included (from ``start``: its moves)
     start: Pose | None = None  # None: robots come from outside
+    codes: np.ndarray | None = field(default=None, compare=False, repr=False)  # Lattice.codes of the occupancy
 
     def poses(self) -> Iterator[Pose]:
         """Reachable poses, nearest first."""
@@ -125,42 +130,26 @@ class Paths:
         return actions[::-1]
 
 
-def _explore(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], queue: deque[Pose],
-             depth: dict[Pose, int], parent: dict[Pose, tuple[Pose | None, GroundAction]] | None = None,
-             known: Collection[Pose] = (), horizon: int | None = None) -> None:
-    """Breadth-first from ``queue`` over transit moves, recording every pose reached (not in ``known``).
-
-    With a ``horizon``, poses deeper than that are recorded but not explored further.
-    """
-    while queue:
-        pose = queue.popleft()
-        if horizon is not None and depth[pose] > horizon:
-            continue
-        for action in moves_from(problem, moves, pose, occupancy):
-            reached = action.after_pose
-            if reached not in depth and reached not in known:
+def _explore(problem: Problem, moves: Moves, codes: np.ndarray, layer: list[Pose], depth: dict[Pose, int],
+             parent: dict[Pose, tuple[Pose | None, GroundAction]]) -> None:
+    """Breadth-first from ``layer`` over transit moves, a layer at a time, recording every pose reached in the
+    order a first-in first-out search would (``codes``: ``Lattice.codes`` of the robots that stand still)."""
+    lattice = moves.lattice(problem)
+    while layer:
+        following: list[Pose] = []
+        for pose, schema, reached in lattice.applicable(codes, layer, lattice.transit):
+            if reached not in depth:
                 depth[reached] = depth[pose] + 1
-                if parent is not None:
-                    parent[reached] = (pose, action)
-                queue.append(reached)
+                parent[reached] = (pose, moves.at(schema, pose.origin))
+                following.append(reached)
+        layer = following
 
 
 def moves_from(problem: Problem, moves: Moves, pose: Pose, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
     """The transit moves a robot lying at ``pose`` can make over the robots in ``occupancy``."""
-    return _applicable(problem, moves, moves.transit[pose.axis], pose, occupancy)
-
-
-def _applicable(problem: Problem, moves: Moves, schemas: tuple[Schema, ...], pose: Pose,
-                occupancy: dict[Cell, Robot]) -> list[GroundAction]:
-    """The ground ``schemas`` a transit robot lying at ``pose`` can apply over the robots in ``occupancy``."""
-    found = []
-    with carrying(pose, occupancy) as view:
-        for schema in schemas:
-            if held(problem, schema, pose.origin, view):
-                action = moves.at(schema, pose.origin)
-                if applies(problem, action, view):
-                    found.append(action)
-    return found
+    lattice = moves.lattice(problem)
+    return [moves.at(schema, pose.origin)
+            for _, schema, _ in lattice.applicable(lattice.codes(occupancy), [pose], lattice.transit)]
 
 
 def entries(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
@@ -172,22 +161,24 @@ def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot])
     """Breadth-first over the transit graph of the robots in ``occupancy`` (which do not move)."""
     parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
     depth: dict[Pose, int] = {}
-    queue: deque[Pose] = deque()
+    layer: list[Pose] = []
     for action in entries(problem, moves, occupancy):
         pose = action.after_pose
         if pose not in depth:
             parent[pose], depth[pose] = (None, action), 1
-            queue.append(pose)
-    _explore(problem, moves, occupancy, queue, depth, parent)
-    return Paths(parent, depth)
+            layer.append(pose)
+    codes = moves.lattice(problem).codes(occupancy)
+    _explore(problem, moves, codes, layer, depth, parent)
+    return Paths(parent, depth, codes=codes)
 
 
 def paths_from(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], start: Pose) -> Paths:
     """Breadth-first from a robot lying at ``start`` (not in ``occupancy``) over the robots in ``occupancy``."""
     parent: dict[Pose, tuple[Pose | None, GroundAction]] = {}
     depth = {start: 0}
-    _explore(problem, moves, occupancy, deque([start]), depth, parent)
-    return Paths(parent, depth, start)
+    codes = moves.lattice(problem).codes(occupancy)
+    _explore(problem, moves, codes, [start], depth, parent)
+    return Paths(parent, depth, start, codes)
 
 
 def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], start: Pose | None = None
@@ -213,5 +204,106 @@ def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cel
         for action in moves.insertions:
             if action.schema.becomes_structure and applies(problem, action, occupancy):
                 yield None, action
-    for pose in paths.poses():
-        yield from ((pose, action) for action in _applicable(problem, moves, moves.placements[pose.axis], pose, occupancy))
+    lattice = moves.lattice(problem)
+    codes = paths.codes if paths.codes is not None else lattice.codes(occupancy)
+    for pose, schema, _ in lattice.applicable(codes, list(paths.poses()), lattice.placements):
+        yield pose, moves.at(schema, pose.origin)
+
+
+@dataclass(frozen=True)
+class Table:
+    """The schemas whose mover lies along one axis, their cells as flat offsets from the mover's origin, each
+    with the bit it asks for."""
+
+    schemas: tuple[Schema, ...]
+    offsets: np.ndarray  # (schemas, cells) int64; a row's unused slots are 0 and ask for nothing
+    wanted: np.ndarray  # (schemas, cells) uint8: ENTER, GRIP or HOLD; 0 in an unused slot
+    after: tuple[Pose, ...]  # the pose each mover ends at, from the origin
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """A problem's grid as one flat array, padded past the farthest offset, and the moves' tables by axis."""
+
+    pad: int
+    strides: tuple[int, int, int]
+    base: np.ndarray  # the empty grid's bits: ENTER where no obstacle or rail is, GRIP and HOLD on the rails
+    transit: tuple[Table, ...]
+    placements: tuple[Table, ...]
+
+    @staticmethod
+    def of(problem: Problem, moves: Moves) -> Lattice:
+        schemas = [s for group in moves.transit + moves.placements for s in group]
+        pad = max((abs(c) for s in schemas for o in s.all_offsets() for c in o), default=0) + ROBOT_LENGTH
+        shape = tuple(n + 2 * pad for n in problem.size)
+        strides = (shape[1] * shape[2], shape[2], 1)
+        base = np.zeros(shape, dtype=np.uint8)
+        X, Y, Z = problem.size
+        base[pad:pad + X, pad:pad + Y, pad:pad + Z] = ENTER
+        for cells, bits in ((problem.obstacles, 0), (problem.anchors, GRIP | HOLD)):
+            if cells:
+                index = np.array(list(cells), dtype=np.int64) + pad
+                base[index[:, 0], index[:, 1], index[:, 2]] = bits
+        table = lambda groups: tuple(_table(g, a, strides) for a, g in enumerate(groups))  # noqa: E731
+        return Lattice(pad, strides, base.ravel(), table(moves.transit), table(moves.placements))
+
+    def codes(self, occupancy: Mapping[Cell, Robot]) -> np.ndarray:
+        """The grid's bits with the robots of ``occupancy`` on it: their cells hold a connector and cannot be
+        entered; structure's cells are supported too."""
+        codes = self.base.copy()
+        if occupancy:
+            flat = (np.array(list(occupancy), dtype=np.int64) + self.pad) @ np.array(self.strides, dtype=np.int64)
+            codes[flat] = (codes[flat] & ~np.uint8(ENTER)) | HOLD
+            structure = np.fromiter((r.structure for r in occupancy.values()), dtype=bool, count=len(occupancy))
+            codes[flat[structure]] |= GRIP
+        return codes
+
+    def applicable(self, codes: np.ndarray, poses: list[Pose], tables: tuple[Table, ...]
+                   ) -> Iterator[tuple[Pose, Schema, Pose]]:
+        """(pose, schema, the pose its mover ends at) for every schema of ``tables`` that a transit robot lying at
+        a pose of ``poses`` can apply over ``codes``: the poses in order, each one's schemas in its table's order."""
+        if not poses:
+            return
+        origins = np.array([p.origin for p in poses], dtype=np.int64) + self.pad
+        flat = origins @ np.array(self.strides, dtype=np.int64)
+        axes = np.fromiter((p.axis for p in poses), dtype=np.int64, count=len(poses))
+        found: list[tuple[np.ndarray, np.ndarray, int]] = []
+        for axis, table in enumerate(tables):
+            rows = np.flatnonzero(axes == axis)
+            if len(rows) and table.schemas:
+                cells = codes[flat[rows][:, None, None] + table.offsets[None, :, :]]
+                which, schema = np.nonzero(((cells & table.wanted) == table.wanted).all(axis=2))
+                found.append((rows[which], schema, axis))
+        if not found:
+            return
+        at = np.concatenate([f[0] for f in found])
+        order = np.argsort(at, kind="stable")
+        schemas = np.concatenate([f[1] for f in found])[order].tolist()
+        axes_of = np.concatenate([np.full(len(f[0]), f[2]) for f in found])[order].tolist()
+        for k, schema, axis in zip(at[order].tolist(), schemas, axes_of):
+            pose, table = poses[k], tables[axis]
+            (x, y, z), after = pose.origin, table.after[schema]
+            dx, dy, dz = after.origin
+            yield pose, table.schemas[schema], Pose((x + dx, y + dy, z + dz), after.axis)
+
+
+def _table(schemas: Sequence[Schema], axis: int, strides: tuple[int, int, int]) -> Table:
+    """The schemas whose mover lies at the canonical pose along ``axis`` (the grounding makes every one so), each
+    cell with the bit ``local_failure`` asks of it. The mover holds its own cells, so a schema with a free or
+    supported cell among them never applies and is left out; an occupied one among them is had."""
+    mover = set(Pose((0, 0, 0), axis).cells())
+    flat = lambda c: c[0] * strides[0] + c[1] * strides[1] + c[2]  # noqa: E731
+    rows, kept = [], []
+    for schema in schemas:
+        if set(schema.before) != mover or not mover.isdisjoint(schema.free + schema.supported):
+            continue
+        rows.append([(flat(c), ENTER) for c in schema.free] + [(flat(c), GRIP) for c in schema.supported]
+                    + [(flat(c), HOLD) for c in schema.occupied if c not in mover])
+        kept.append(schema)
+    width = max((len(r) for r in rows), default=0)
+    offsets = np.zeros((len(rows), width), dtype=np.int64)
+    wanted = np.zeros((len(rows), width), dtype=np.uint8)
+    for k, row in enumerate(rows):
+        offsets[k, :len(row)] = [o for o, _ in row]
+        wanted[k, :len(row)] = [w for _, w in row]
+    return Table(tuple(kept), offsets, wanted, tuple(pose_of(s.after) for s in kept))
