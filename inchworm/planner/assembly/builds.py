@@ -218,24 +218,35 @@ def _child(problem: Problem, goals: Goals, parent: Build, robot: Robot, delivery
                  tuple(r for r in parent.waiting if r is not waited), parent.inserted)
 
 
-def _estimate(moves: Moves, goals: Goals, build: Build, robot: Robot, delivery: Delivery
-              ) -> tuple[tuple[int, ...], int]:
-    """The frontier distances and the scaffold once ``robot`` stands, guessed before its paths are: the
-    parent's, or one move short of the robot's own cells where that is nearer (the exact values come when
-    the build is taken from the queue).
+def _estimates(moves: Moves, goals: Goals, build: Build, robots: list[Robot], deliveries: list[Delivery]
+               ) -> list[tuple[tuple[int, ...], int]]:
+    """The frontier distances and the scaffold once each of ``robots`` stands, guessed before its paths are: the
+    parent's, or one move short of a structure robot's own cells where that is nearer (the exact values come
+    when the build is taken from the queue); the distances of every robot are read in one index.
 
-    FAR when it blocks every aperture and no other robot waits in transit (no robot could move again).
+    FAR when a robot blocks every aperture and no other robot waits in transit (no robot could move again).
     """
-    cells = set(robot.cells)
-    waiting = [r for r in build.waiting if r is not delivery.waited]
-    if moves.insertions and not waiting and \
-            all(not cells.isdisjoint(a.after + a.free) for a in moves.insertions):
-        return tuple(FAR for _ in goals.groups), FAR
-    if not robot.structure:
-        return build.distances, build.chain
-    near = frontier_distances(goals, [robot.pose])
-    chain = build.chain if goals.chains is None else min(build.chain, goals.chains.gap([robot.pose]))
-    return tuple(min(d, max(0, n - 1)) for d, n in zip(build.distances, near)), chain
+    placed = [k for k, robot in enumerate(robots) if robot.structure]
+    near: list[list[int]] = []
+    if placed:
+        cells = np.array([robots[k].cells for k in placed], dtype=np.int64).reshape(-1, 3)
+        fields = goals.fields[:, cells[:, 0], cells[:, 1], cells[:, 2]].reshape(len(goals.groups), len(placed), -1)
+        parent = np.array(build.distances, dtype=np.int64)[:, None]
+        near = np.minimum(parent, np.maximum(0, fields.min(axis=2) - 1)).T.tolist()
+    by_robot = dict(zip(placed, near))
+    blocking = moves.footprints
+    far = tuple(FAR for _ in goals.groups), FAR
+    found = []
+    for k, (robot, delivery) in enumerate(zip(robots, deliveries)):
+        if blocking and all(not footprint.isdisjoint(robot.cells) for footprint in blocking) and \
+                not any(r is not delivery.waited for r in build.waiting):
+            found.append(far)
+        elif not robot.structure:
+            found.append((build.distances, build.chain))
+        else:
+            chain = build.chain if goals.chains is None else min(build.chain, goals.chains.gap([robot.pose]))
+            found.append((tuple(by_robot[k]), chain))
+    return found
 
 
 def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, options: Options) -> list[Build]:
@@ -261,11 +272,10 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, optio
         for pose in source.paths.poses():
             if pose != source.paths.start and wanted.parked(pose) and not wanted.blocks(pose):
                 offer(source, Robot(name(source), pose.cells(), False), pose, None)
-    children = []
-    for robot, source, pose, last, _ in best.values():
-        delivery = Delivery.along(source.paths, pose, last, source.waited)
-        children.append(_child(problem, goals, build, robot, delivery, *_estimate(moves, goals, build, robot, delivery)))
-    return children
+    robots = [robot for robot, *_ in best.values()]
+    deliveries = [Delivery.along(source.paths, pose, last, source.waited) for _, source, pose, last, _ in best.values()]
+    return [_child(problem, goals, build, robot, delivery, *estimate) for robot, delivery, estimate
+            in zip(robots, deliveries, _estimates(moves, goals, build, robots, deliveries))]
 
 
 def evaluated(problem: Problem, moves: Moves, goals: Goals, build: Build,

@@ -41,6 +41,7 @@ class Moves:
     placements: tuple[tuple[Schema, ...], tuple[Schema, ...], tuple[Schema, ...]]
     grounded: dict[tuple[int, Cell], GroundAction] = field(default_factory=dict, compare=False, repr=False)
     lattices: dict[tuple, Lattice] = field(default_factory=dict, compare=False, repr=False)
+    footprints: tuple[frozenset[Cell], ...] = ()  # each insertion's cells and free ones: one robot on each shuts all
 
     def lattice(self, problem: Problem) -> Lattice:
         """``problem``'s grid, obstacles and rails as a flat lattice with these moves' tables, made once."""
@@ -67,7 +68,8 @@ class Moves:
             if not schema.draws_robot:
                 by_axis.setdefault((schema.becomes_structure, pose_of(schema.before).axis), []).append(schema)
         role = lambda structure: tuple(tuple(by_axis.get((structure, a), ())) for a in range(3))  # noqa: E731
-        return Moves(insertions, role(False), role(True))
+        footprints = tuple(frozenset(a.after + a.free) for a in insertions)
+        return Moves(insertions, role(False), role(True), footprints=footprints)
 
 
 def applies(problem: Problem, action: GroundAction, occupancy: Mapping[Cell, Robot]) -> bool:
