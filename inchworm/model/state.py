@@ -7,6 +7,7 @@ global physical rules are not checked here: the simulator checks them after ever
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 from inchworm.dsl.expressions import AXES
@@ -25,7 +26,7 @@ class Robot:
     cells: tuple[Cell, ...]
     structure: bool
 
-    @property
+    @cached_property
     def pose(self) -> Pose:
         return pose_of(self.cells)
 

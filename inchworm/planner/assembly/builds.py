@@ -194,7 +194,7 @@ class Wanted:
 
     def parked(self, pose: Pose) -> bool:
         """True when a robot at ``pose`` satisfies a missing part (a transit robot stays only where it does)."""
-        return pose in self.poses or any(c in self.cells for c in pose.cells())
+        return pose in self.poses or (bool(self.cells) and any(c in self.cells for c in pose.cells()))
 
     def blocks(self, pose: Pose) -> bool:
         """True when a robot at ``pose`` would overlap a missing goal pose it is not (structure never moves)."""

@@ -264,25 +264,21 @@ class Lattice:
                    ) -> Iterator[tuple[Pose, Schema, Pose]]:
         """(pose, schema, the pose its mover ends at) for every schema of ``tables`` that a transit robot lying at
         a pose of ``poses`` can apply over ``codes``: the poses in order, each one's schemas in its table's order."""
-        if not poses:
-            return
-        origins = np.array([p.origin for p in poses], dtype=np.int64) + self.pad
-        flat = origins @ np.array(self.strides, dtype=np.int64)
-        axes = np.fromiter((p.axis for p in poses), dtype=np.int64, count=len(poses))
-        found: list[tuple[np.ndarray, np.ndarray, int]] = []
-        for axis, table in enumerate(tables):
-            rows = np.flatnonzero(axes == axis)
-            if len(rows) and table.schemas:
-                cells = codes[flat[rows][:, None, None] + table.offsets[None, :, :]]
+        by_axis: tuple[list[int], list[int], list[int]] = ([], [], [])
+        for k, pose in enumerate(poses):
+            by_axis[pose.axis].append(k)
+        strides = np.array(self.strides, dtype=np.int64)
+        found: list[tuple[int, int, int]] = []  # (index in poses, schema, axis)
+        for axis, rows in enumerate(by_axis):
+            table = tables[axis]
+            if rows and table.schemas:
+                flat = (np.array([poses[k].origin for k in rows], dtype=np.int64) + self.pad) @ strides
+                cells = codes[flat[:, None, None] + table.offsets[None, :, :]]
                 which, schema = np.nonzero(((cells & table.wanted) == table.wanted).all(axis=2))
-                found.append((rows[which], schema, axis))
-        if not found:
-            return
-        at = np.concatenate([f[0] for f in found])
-        order = np.argsort(at, kind="stable")
-        schemas = np.concatenate([f[1] for f in found])[order].tolist()
-        axes_of = np.concatenate([np.full(len(f[0]), f[2]) for f in found])[order].tolist()
-        for k, schema, axis in zip(at[order].tolist(), schemas, axes_of):
+                found += [(rows[w], k, axis) for w, k in zip(which.tolist(), schema.tolist())]
+        if sum(1 for rows in by_axis if rows) > 1:
+            found.sort(key=lambda f: f[0])  # stable: each pose's schemas stay in order
+        for k, schema, axis in found:
             pose, table = poses[k], tables[axis]
             (x, y, z), after = pose.origin, table.after[schema]
             dx, dy, dz = after.origin
