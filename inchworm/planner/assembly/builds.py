@@ -25,10 +25,36 @@ from inchworm.planner.assembly.transit import Moves, Paths, paths_from, placemen
 from inchworm.model.state import Robot, State, initial_state
 
 
-Key = frozenset[tuple[Pose, bool | None]]  # each standing robot's pose and whether it is structure (None: waiting)
+Key = int  # the standing robots, hashed: ``standing`` of each, summed by exclusive or (``key_of``)
+MASK = (1 << 64) - 1
 
 
-@dataclass(frozen=True)
+def _mixed(value: int) -> int:
+    """A 64-bit value mixed so that every input bit moves half of the output bits (splitmix64's finaliser)."""
+    value = (value ^ (value >> 30)) * 0xBF58476D1CE4E5B9 & MASK
+    value = (value ^ (value >> 27)) * 0x94D049BB133111EB & MASK
+    return value ^ (value >> 31)
+
+
+def standing(pose: Pose, structure: bool | None) -> Key:
+    """One standing robot's share of a build's key (None: a robot waiting in transit), 128 bits.
+
+    Keys are Zobrist hashes: a child's is its parent's with one share added (or swapped), so a build holds
+    one number where a set of its robots took a hash table of them (half a build's memory at GS 30-60).
+    Two distinct builds share a key with odds of 2^-128 a pair: at worst one build is taken for another
+    already seen and left out, which could cost a plan, never admit a wrong one (every plan is replayed)."""
+    base = hash((pose.origin, pose.axis, structure)) & MASK
+    return _mixed(base) << 64 | _mixed(base ^ 0x5851F42D4C957F2D)
+
+
+def key_of(robots: Iterable[tuple[Pose, bool | None]]) -> Key:
+    key = 0
+    for pose, structure in robots:
+        key ^= standing(pose, structure)
+    return key
+
+
+@dataclass(frozen=True, slots=True)
 class Delivery:
     """One robot's trip: its transit moves (the insertion first, unless it was waiting), then ``last``
     (None: it parks)."""
@@ -51,7 +77,7 @@ class Delivery:
         return self.trip + ((self.last,) if self.last is not None else ())
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, slots=True)
 class Build:
     """A structure as it stands between deliveries: a node of the build-order search."""
 
@@ -166,7 +192,7 @@ def root_build(problem: Problem, goals: Goals) -> Build:
     far = tuple(FAR for _ in goals.groups)
     chain = goals.chains.gap([None] + [r.pose for r in robots if r.structure]) if goals.chains is not None else 0
     waiting = tuple(r for r in robots if not r.structure)
-    key = frozenset((r.pose, True if r.structure else None) for r in robots)
+    key = key_of((r.pose, True if r.structure else None) for r in robots)
     return Build(robots, key, 0, 0, far, unsatisfied(problem, goals, robots), chain, waiting=waiting)
 
 
@@ -208,11 +234,12 @@ def _child(problem: Problem, goals: Goals, parent: Build, robot: Robot, delivery
     if waited is None:
         cells = frozenset(robot.cells)
         missing = frozenset(i for i in parent.missing if not goals.parts[i].satisfied(cells, frozenset((pose,))))
-        return Build(parent.robots + (robot,), parent.key | {(pose, robot.structure)},
+        missing = parent.missing if len(missing) == len(parent.missing) else missing  # the parent's, shared
+        return Build(parent.robots + (robot,), parent.key ^ standing(pose, robot.structure),
                      parent.steps + delivery.length, parent.delivered + 1, distances, missing, chain, parent,
                      delivery, parent.waiting, parent.inserted + 1)
     robots = tuple(r for r in parent.robots if r is not waited) + (robot,)
-    return Build(robots, parent.key - {(waited.pose, None)} | {(pose, robot.structure)},
+    return Build(robots, parent.key ^ standing(waited.pose, None) ^ standing(pose, robot.structure),
                  parent.steps + delivery.length, parent.delivered + 1, distances,
                  unsatisfied(problem, goals, robots), chain, parent, delivery,
                  tuple(r for r in parent.waiting if r is not waited), parent.inserted)
@@ -262,8 +289,10 @@ def successors(problem: Problem, moves: Moves, goals: Goals, build: Build, optio
         if known is None or length < known[4]:
             best[key] = (robot, source, pose, last, length)
 
+    delivered = f"d{number}"
+
     def name(source: Source) -> str:
-        return f"d{number}" if source.waited is None else source.waited.name
+        return delivered if source.waited is None else source.waited.name
 
     for source, pose, action in options.placements:
         if not wanted.blocks(action.after_pose):

@@ -23,6 +23,7 @@ from inchworm.model.problem import Problem
 from inchworm.model.state import State, goal_reached
 from inchworm.planner.assembly.builds import (
     Build,
+    Key,
     Options,
     evaluated,
     root_build,
@@ -131,8 +132,8 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
     """
     frontier = Frontier(rank or fewest_steps, explore)
     frontier.push(0.0, start)
-    seen: dict[frozenset, int] = {start.key: start.steps}
-    closed: dict[frozenset, int] = {}  # the steps of each structure expanded
+    seen: dict[Key, int] = {start.key: start.steps}
+    closed: dict[Key, int] = {}  # the steps of each structure expanded
     expanded = 0
     while (drawn := frontier.pop()) is not None:
         entry, explored = drawn
