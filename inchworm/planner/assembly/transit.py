@@ -147,13 +147,6 @@ def _explore(problem: Problem, moves: Moves, codes: np.ndarray, layer: list[Pose
         layer = following
 
 
-def moves_from(problem: Problem, moves: Moves, pose: Pose, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
-    """The transit moves a robot lying at ``pose`` can make over the robots in ``occupancy``."""
-    lattice = moves.lattice(problem)
-    return [moves.at(schema, pose.origin)
-            for _, schema, _ in lattice.applicable(lattice.codes(occupancy), [pose], lattice.transit)]
-
-
 def entries(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot]) -> list[GroundAction]:
     """The insertions that bring a transit robot in over the robots in ``occupancy``."""
     return [a for a in moves.insertions if not a.schema.becomes_structure and applies(problem, a, occupancy)]
@@ -190,10 +183,13 @@ def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], 
     starts = entries(problem, moves, occupancy) if start is None else []
     edges: dict[Pose, list[GroundAction]] = {}
     queue = deque(a.after_pose for a in starts) if start is None else deque([start])
+    lattice = moves.lattice(problem)
+    codes = lattice.codes(occupancy)
     while queue:
         pose = queue.popleft()
         if pose not in edges:
-            edges[pose] = moves_from(problem, moves, pose, occupancy)
+            edges[pose] = [moves.at(schema, pose.origin)
+                           for _, schema, _ in lattice.applicable(codes, [pose], lattice.transit)]
             queue.extend(a.after_pose for a in edges[pose] if a.after_pose not in edges)
     return starts, edges
 
