@@ -12,6 +12,7 @@ from inchworm.dsl.packs import load_actions
 from inchworm.model.geometry import Pose
 from inchworm.simulator import check_global, initial_state
 from sites import random_sites
+from test_fdr import OCCUPIED_PACK
 
 # A rail along x at z=0, a line continuing it, a post on the line and a pillar: every paper
 # action (vertical ones included) can apply somewhere.
@@ -82,16 +83,7 @@ def _every_pose(problem, occupancy):
 
 
 # Moves that touch a connector ahead (a transit robot's too): the shipped packs have no occupied cell off the mover.
-TOUCHING_PACK = """
-actions:
-  - name: nudge
-    description: one step forward, touching whatever connector lies ahead
-    employable: [x, y]
-    displacement: "+1u"
-    axis: "+u"
-    supported: "1..4u -1w"
-    occupied: "5u"
-    becomes: transit
+TOUCHING_PACK = OCCUPIED_PACK + """\
   - name: settle
     description: one step forward, staying as structure against the connector ahead
     employable: [x, y]
