@@ -25,10 +25,11 @@ from test_robustness import _start, _wait_for
 from unified_planning.engines.results import ValidationResultStatus
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from assembly_tasks import cube, cubes, reach, write  # noqa: E402
+from assembly_tasks import bridge, cube, cubes, reach, write  # noqa: E402
 
 FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
-HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
+HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))
+FAR_FLOOR = reach(50, (27, 38, 0), "floor target", ("paper", "bridge"))  # the full set's: assembly 1 s, LAMA none in 60  # assembly 21 steps, Fast Downward 19
 
 
 def _load(bench, tmp_path: Path) -> inchworm.Task:
@@ -94,11 +95,11 @@ def test_without_improve_the_first_plan_is_taken_and_the_other_planner_stopped(t
 
 @pytest.mark.slow
 @pytest.mark.fd
-def test_with_a_plan_in_hand_the_answer_is_out_within_the_limit(monkeypatch, no_process_left):
-    """The cube of examples/: the assembly planner in about a second, LAMA in 12 s; the wait for LAMA's plan
-    would run to the limit, so it ends ``ANSWER_SECONDS`` before it and the plan, named and replayed, is out
-    within it."""
-    task = inchworm.load(EXAMPLES / "cube.yaml", ("paper", "bridge"))
+def test_with_a_plan_in_hand_the_answer_is_out_within_the_limit(monkeypatch, no_process_left, tmp_path):
+    """A floor target at GS 50: the assembly planner in about a second, LAMA no plan in 60 s; the wait for LAMA's
+    plan would run to the limit, so it ends ``ANSWER_SECONDS`` before it and the plan, named and replayed, is out
+    within it. (The cube of examples/ was this task until LAMA came to plan it in 6.8 s on a faster machine.)"""
+    task = _load(FAR_FLOOR, tmp_path)
     monkeypatch.setattr(portfolio, "WAIT_MIN_SECONDS", 600.0)
     start = time.monotonic()
     result = task.plan(time_limit=8)
@@ -111,7 +112,7 @@ def test_with_a_plan_in_hand_the_answer_is_out_within_the_limit(monkeypatch, no_
 @pytest.mark.fd
 def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_left):
     """Fast Downward is still writing the FDR at the limit (GS 40); the assembly planner is still searching
-    (three cubes: no plan in 60 s; the single cube at GS 40 now plans in under 2 s)."""
+    (the three cubes take it 7 s; the single cube at GS 40 plans in under 2 s)."""
     task = _load(cubes(40, 3, distance=5), tmp_path)
     start = time.monotonic()
     with pytest.raises(LimitError, match="the assembly planner: .*; Fast Downward: "):
@@ -150,7 +151,9 @@ def test_the_rules_for_two_failures():
     assert isinstance(neither, NoPlanError) and not neither.proof
 
 
-BUSY = cubes(40, 3, distance=5)  # Fast Downward searches after a few seconds of FDR; the assembly planner finds no plan in 60 s
+# Fast Downward searches after a few seconds of FDR; neither planner finds a plan in 60 s (the three cubes at GS 40
+# were this task until the assembly planner came to plan them in 7 s)
+BUSY = bridge(30, 8)
 
 
 def _planners(pid: int) -> tuple[set[int], bool]:
