@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from assembly_tasks import bridge, cube, cubes, reach, write  # noqa: E402
 
 FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
-HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))
-FAR_FLOOR = reach(50, (27, 38, 0), "floor target", ("paper", "bridge"))  # the full set's: assembly 1 s, LAMA none in 60  # assembly 21 steps, Fast Downward 19
+HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
+FAR_FLOOR = reach(50, (27, 38, 0), "floor target", ("paper", "bridge"))  # the full set's: assembly 1 s, LAMA none in 60
 
 
 def _load(bench, tmp_path: Path) -> inchworm.Task:

@@ -10,6 +10,8 @@ from inchworm.authoring.differential import compare_with_translator, random_walk
 from inchworm.compiler.variants import VARIANTS
 from inchworm.dsl.packs import load_actions
 from inchworm.model.geometry import Pose
+from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.planner.assembly.transit import Moves, applies, carrying
 from inchworm.simulator import check_global, initial_state
 from sites import random_sites
 from test_fdr import OCCUPIED_PACK
@@ -100,9 +102,6 @@ def test_the_planners_flat_lattice_agrees_with_the_simulators_local_rules(packs,
     """Every transit move and placement the assembly planner finds on its flat lattice is one that the
     simulator's local_failure accepts, and none it accepts is missed: from every free pose of rooms with
     structure, robots in transit, failed robots and closed apertures."""
-    from inchworm.model.grounding import build_schemas, canonical_schemas
-    from inchworm.planner.assembly.transit import Moves, applies, carrying
-
     (tmp_path / "touching.yaml").write_text(TOUCHING_PACK)
     specs = load_actions(tuple(str(tmp_path / p) if p.endswith(".yaml") else p for p in packs))
     sites = [make_problem(WORLD)] + list(random_sites(10, 31, specs, tmp_path))

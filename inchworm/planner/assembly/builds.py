@@ -27,6 +27,7 @@ from inchworm.model.state import Robot, State, initial_state
 
 Key = int  # the standing robots, hashed: ``standing`` of each, summed by exclusive or (``key_of``)
 MASK = (1 << 64) - 1
+_KIND = {True: 1, False: 0, None: 2}  # structure, parked in transit, waiting in transit
 
 
 def _mixed(value: int) -> int:
@@ -43,7 +44,7 @@ def standing(pose: Pose, structure: bool | None) -> Key:
     one number where a set of its robots took a hash table of them (half a build's memory at GS 30-60).
     Two distinct builds share a key with odds of 2^-128 a pair: at worst one build is taken for another
     already seen and left out, which could cost a plan, never admit a wrong one (every plan is replayed)."""
-    base = hash((pose.origin, pose.axis, structure)) & MASK
+    base = hash((pose.origin, pose.axis, _KIND[structure])) & MASK  # hash(None) is its address before 3.12
     return _mixed(base) << 64 | _mixed(base ^ 0x5851F42D4C957F2D)
 
 

@@ -10,7 +10,7 @@ The moves out of a whole layer of that search, and the placements from every pos
 are checked at once on a flat copy of the grid (``Lattice``): each cell holds three bits (it
 may be entered, it is supported, it holds a connector), and each schema's cells, read from
 the grounding (the one semantics), are offsets into it that ask for one bit each. These are
-``local_failure``'s rules, cell for cell; ``tests/test_frontier.py`` checks that the two agree.
+``local_failure``'s rules, cell for cell; ``tests/test_semantics.py`` checks that the two agree.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of
-from inchworm.model.grounding import GroundAction, Schema, ground
+from inchworm.model.grounding import GroundAction, Schema, WorldMasks, ground
 from inchworm.model.problem import Problem
 from inchworm.model.state import Robot, State, Step, local_failure
 
@@ -115,8 +115,8 @@ class Paths:
 
     parent: dict[Pose, tuple[Pose | None, GroundAction]]  # an insertion's pose has no parent pose
     depth: dict[Pose, int]  # steps from outside, the insertion included (from ``start``: its moves)
+    codes: np.ndarray = field(compare=False, repr=False)  # Lattice.codes of the robots that stand still
     start: Pose | None = None  # None: robots come from outside
-    codes: np.ndarray | None = field(default=None, compare=False, repr=False)  # Lattice.codes of the occupancy
 
     def poses(self) -> Iterator[Pose]:
         """Reachable poses, nearest first."""
@@ -164,7 +164,7 @@ def shortest_paths(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot])
             layer.append(pose)
     codes = moves.lattice(problem).codes(occupancy)
     _explore(problem, moves, codes, layer, depth, parent)
-    return Paths(parent, depth, codes=codes)
+    return Paths(parent, depth, codes)
 
 
 def paths_from(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], start: Pose) -> Paths:
@@ -173,7 +173,7 @@ def paths_from(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], sta
     depth = {start: 0}
     codes = moves.lattice(problem).codes(occupancy)
     _explore(problem, moves, codes, [start], depth, parent)
-    return Paths(parent, depth, start, codes)
+    return Paths(parent, depth, codes, start)
 
 
 def transit_graph(problem: Problem, moves: Moves, occupancy: dict[Cell, Robot], start: Pose | None = None
@@ -203,8 +203,7 @@ def placements(problem: Problem, moves: Moves, paths: Paths, occupancy: dict[Cel
             if action.schema.becomes_structure and applies(problem, action, occupancy):
                 yield None, action
     lattice = moves.lattice(problem)
-    codes = paths.codes if paths.codes is not None else lattice.codes(occupancy)
-    for pose, schema, _ in lattice.applicable(codes, list(paths.poses()), lattice.placements):
+    for pose, schema, _ in lattice.applicable(paths.codes, list(paths.poses()), lattice.placements):
         yield pose, moves.at(schema, pose.origin)
 
 
@@ -233,15 +232,10 @@ class Lattice:
     def of(problem: Problem, moves: Moves) -> Lattice:
         schemas = [s for group in moves.transit + moves.placements for s in group]
         pad = max((abs(c) for s in schemas for o in s.all_offsets() for c in o), default=0) + ROBOT_LENGTH
-        shape = tuple(n + 2 * pad for n in problem.size)
-        strides = (shape[1] * shape[2], shape[2], 1)
-        base = np.zeros(shape, dtype=np.uint8)
-        X, Y, Z = problem.size
-        base[pad:pad + X, pad:pad + Y, pad:pad + Z] = ENTER
-        for cells, bits in ((problem.obstacles, 0), (problem.anchors, GRIP | HOLD)):
-            if cells:
-                index = np.array(list(cells), dtype=np.int64) + pad
-                base[index[:, 0], index[:, 1], index[:, 2]] = bits
+        masks = WorldMasks.of(problem, pad)  # may be entered: free_ok; a rail: grip_ok alone
+        _, y, z = masks.free_ok.shape
+        strides = (y * z, z, 1)
+        base = np.where(masks.free_ok, ENTER, np.where(masks.grip_ok, GRIP | HOLD, 0)).astype(np.uint8)
         table = lambda groups: tuple(_table(g, a, strides) for a, g in enumerate(groups))  # noqa: E731
         return Lattice(pad, strides, base.ravel(), table(moves.transit), table(moves.placements))
 
