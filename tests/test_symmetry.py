@@ -112,8 +112,13 @@ def _in_transit(result, after: int) -> tuple[int, str]:
 @pytest.mark.slow
 def test_a_site_with_a_failed_robot_and_one_in_transit_plans_alike_in_every_frame(tmp_path):
     """The cube's plan, a robot failed in transit past a third of the way (the first whose failure leaves a
-    plan); the new plan, cut where a robot is on its way: that site (failed robot, robot in transit, structure) written out in all eight frames."""
-    task = inchworm.load(write(cube(12, 2, "cells"), tmp_path / "cube"), PACKS)
+    plan); the new plan, cut where a robot is on its way: that site (failed robot, robot in transit, structure) written out in all eight frames.
+
+    Four robots more than the benchmark's cube has: with none to spare, whether any failure leaves a plan hung on
+    which plan the (time-bounded) pipelining pass gave, and the robot count proved every one of them unplannable."""
+    bench = cube(12, 2, "cells")
+    bench = replace(bench, problem={**bench.problem, "robots": bench.problem["robots"] + 4})
+    task = inchworm.load(write(bench, tmp_path / "cube"), PACKS)
     first = task.plan(planner="assembly", time_limit=60)
     k, second = len(first.steps) // 3, None
     while second is None:  # the first robot in transit whose failure leaves a plan
