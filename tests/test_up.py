@@ -40,11 +40,16 @@ def _ground(action_instance) -> str:
 
 
 @pytest.fixture(scope="module", params=["caco", "canco"])
-def solved(request):
-    """reach6 in a countable and an agent variant, solved by up-fast-downward's engine."""
+def solved(request, tmp_path_factory):
+    """reach6 in a countable and an agent variant, solved by up-fast-downward's engine.
+
+    The engine's driver writes ``output.sas`` into the working directory, so each solve runs in
+    its own: two pytest workers sharing the repository's would read each other's task and plan.
+    """
     task = inchworm.load(EXAMPLES / "reach6.yaml", variant=request.param)
     problem = task.to_up()
-    with OneshotPlanner(name="fast-downward") as planner:
+    with pytest.MonkeyPatch.context() as patch, OneshotPlanner(name="fast-downward") as planner:
+        patch.chdir(tmp_path_factory.mktemp(f"up-{request.param}"))
         result = planner.solve(problem, timeout=120)
     return task, problem, result
 
