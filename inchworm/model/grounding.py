@@ -9,7 +9,7 @@ all read cells from here and nowhere else.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 
 import numpy as np
 
@@ -117,11 +117,13 @@ def _instantiate(spec: ActionSpec, frame: Frame, aperture_axis: int | None) -> S
     )
 
 
+@cache
 def build_schemas(specs: tuple[ActionSpec, ...]) -> tuple[Schema, ...]:
     """Every spec in every frame it is employable in, identical ground behaviour merged.
 
     Two frames that differ only in a direction the spec never uses (say v, for a
     traverse) give one schema: this is where the canonical folding of frames happens.
+    Computed once per process for each set of specs (a task's planning, proof and repair share it).
     """
     schemas: dict[tuple, Schema] = {}
     for spec in specs:
@@ -135,6 +137,7 @@ def build_schemas(specs: tuple[ActionSpec, ...]) -> tuple[Schema, ...]:
     return tuple(schemas.values())
 
 
+@cache
 def canonical_schemas(schemas: tuple[Schema, ...]) -> tuple[Schema, ...]:
     """One schema per canonical ground behaviour (the order of connectors forgotten)."""
     merged: dict[tuple, Schema] = {}

@@ -10,7 +10,10 @@ own coordinates. See docs/assembly.md ("One search for every copy").
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from functools import cache
+from types import MappingProxyType
 
 import numpy as np
 
@@ -81,9 +84,13 @@ def _schema_key(schema: Schema, symmetry: Symmetry) -> tuple:
             shifted["occupied"], shifted["supported"], schema.becomes_structure)
 
 
-def _keeps_schemas(schemas: tuple[Schema, ...], symmetry: Symmetry, axes: set[int], keys: set[tuple]) -> bool:
-    """Every movement schema, and every insertion along an aperture's axis, maps onto one of the set (``keys``)."""
-    return all(_schema_key(s, symmetry) in keys for s in schemas if not s.draws_robot or s.aperture_axis in axes)
+@cache
+def _keeping_schemas(schemas: tuple[Schema, ...], axes: frozenset[int]) -> tuple[Symmetry, ...]:
+    """The symmetries under which every movement schema, and every insertion along one of ``axes`` (the
+    apertures'), maps onto one of the set; once per process for each set of schemas and axes."""
+    keys = set(schema_index(schemas))
+    used = [s for s in schemas if not s.draws_robot or s.aperture_axis in axes]
+    return tuple(m for m in SYMMETRIES if all(_schema_key(s, m) in keys for s in used))
 
 
 def _keeps_apertures(problem: Problem, symmetry: Symmetry) -> bool:
@@ -140,7 +147,7 @@ class Canonical:
     problem: Problem
     symmetry: Symmetry
 
-    def back(self, action: GroundAction, schemas: dict[tuple, Schema]) -> GroundAction:
+    def back(self, action: GroundAction, schemas: Mapping[tuple, Schema]) -> GroundAction:
         """``action`` (in the canonical frame) in the original coordinates; ``schemas`` from ``schema_index``."""
         if self.symmetry == IDENTITY:
             return action
@@ -155,16 +162,16 @@ class Canonical:
         return found
 
 
-def schema_index(schemas: tuple[Schema, ...]) -> dict[tuple, Schema]:
-    """Schemas by their key as ``_schema_key`` writes it, for ``Canonical.back``."""
-    return {_schema_key(s, IDENTITY): s for s in schemas}
+@cache
+def schema_index(schemas: tuple[Schema, ...]) -> Mapping[tuple, Schema]:
+    """Schemas by their key as ``_schema_key`` writes it, for ``Canonical.back`` (once per set of schemas)."""
+    return MappingProxyType({_schema_key(s, IDENTITY): s for s in schemas})
 
 
 def symmetries_kept(problem: Problem, schemas: tuple[Schema, ...]) -> list[Symmetry]:
     """The symmetries under which ``problem``'s image has the same plans, moved: they keep its schemas and apertures."""
-    axes = {a.pose.axis for a in problem.apertures}
-    keys = set(schema_index(schemas))
-    return [s for s in SYMMETRIES if _keeps_apertures(problem, s) and _keeps_schemas(schemas, s, axes, keys)]
+    axes = frozenset(a.pose.axis for a in problem.apertures)
+    return [s for s in _keeping_schemas(schemas, axes) if _keeps_apertures(problem, s)]
 
 
 def canonical(problem: Problem, schemas: tuple[Schema, ...]) -> Canonical:
