@@ -9,13 +9,15 @@ all read cells from here and nowhere else.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache, cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
 from inchworm.dsl.spec import ActionSpec
 from inchworm.model.geometry import Cell, Frame, Pose, add, aperture_frame, frames_for, pose_of, sub
 from inchworm.model.problem import Problem
+
+SCHEMA_SETS = 256  # sets of specs whose schemas a process keeps (bounded: the fuzz tests draw thousands)
 
 
 @dataclass(frozen=True)
@@ -117,13 +119,13 @@ def _instantiate(spec: ActionSpec, frame: Frame, aperture_axis: int | None) -> S
     )
 
 
-@cache
+@lru_cache(maxsize=SCHEMA_SETS)
 def build_schemas(specs: tuple[ActionSpec, ...]) -> tuple[Schema, ...]:
     """Every spec in every frame it is employable in, identical ground behaviour merged.
 
     Two frames that differ only in a direction the spec never uses (say v, for a
     traverse) give one schema: this is where the canonical folding of frames happens.
-    Computed once per process for each set of specs (a task's planning, proof and repair share it).
+    Kept for the last ``SCHEMA_SETS`` sets of specs: a task's planning, proof and repair share it.
     """
     schemas: dict[tuple, Schema] = {}
     for spec in specs:
@@ -137,7 +139,7 @@ def build_schemas(specs: tuple[ActionSpec, ...]) -> tuple[Schema, ...]:
     return tuple(schemas.values())
 
 
-@cache
+@lru_cache(maxsize=SCHEMA_SETS)
 def canonical_schemas(schemas: tuple[Schema, ...]) -> tuple[Schema, ...]:
     """One schema per canonical ground behaviour (the order of connectors forgotten)."""
     merged: dict[tuple, Schema] = {}

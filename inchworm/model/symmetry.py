@@ -12,13 +12,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from functools import cache
+from functools import lru_cache
 from types import MappingProxyType
 
 import numpy as np
 
 from inchworm.model.geometry import Cell, Pose, pose_of
-from inchworm.model.grounding import GroundAction, Schema
+from inchworm.model.grounding import SCHEMA_SETS, GroundAction, Schema
 from inchworm.model.problem import Aperture, Goal, Problem, SiteRobot
 
 
@@ -84,10 +84,10 @@ def _schema_key(schema: Schema, symmetry: Symmetry) -> tuple:
             shifted["occupied"], shifted["supported"], schema.becomes_structure)
 
 
-@cache
+@lru_cache(maxsize=SCHEMA_SETS)
 def _keeping_schemas(schemas: tuple[Schema, ...], axes: frozenset[int]) -> tuple[Symmetry, ...]:
     """The symmetries under which every movement schema, and every insertion along one of ``axes`` (the
-    apertures'), maps onto one of the set; once per process for each set of schemas and axes."""
+    apertures'), maps onto one of the set; kept for the last sets of schemas and axes."""
     keys = set(schema_index(schemas))
     used = [s for s in schemas if not s.draws_robot or s.aperture_axis in axes]
     return tuple(m for m in SYMMETRIES if all(_schema_key(s, m) in keys for s in used))
@@ -162,9 +162,9 @@ class Canonical:
         return found
 
 
-@cache
+@lru_cache(maxsize=SCHEMA_SETS)
 def schema_index(schemas: tuple[Schema, ...]) -> Mapping[tuple, Schema]:
-    """Schemas by their key as ``_schema_key`` writes it, for ``Canonical.back`` (once per set of schemas)."""
+    """Schemas by their key as ``_schema_key`` writes it, for ``Canonical.back`` (kept per set of schemas)."""
     return MappingProxyType({_schema_key(s, IDENTITY): s for s in schemas})
 
 
