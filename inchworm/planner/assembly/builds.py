@@ -152,11 +152,8 @@ class Options:
 
 def frontier_distances(goals: Goals, poses: Iterable[Pose], known: tuple[int, ...] | None = None) -> tuple[int, ...]:
     """Per goal group, the distance from the nearest cell of ``poses`` (or ``known``, when nearer)."""
-    cells = np.array([c for pose in poses for c in pose.cells()], dtype=np.int64).reshape(-1, 3)
-    if not len(cells):
-        found = [FAR] * len(goals.groups)
-    else:
-        found = goals.fields[:, cells[:, 0], cells[:, 1], cells[:, 2]].min(axis=1).tolist()
+    cells = np.array([c for pose in poses for c in pose.cells()], dtype=np.int64).reshape(1, -1, 3)
+    found = goals.nearest(cells)[:, 0].tolist() if cells.shape[1] else [FAR] * len(goals.groups)
     return tuple(found) if known is None else tuple(map(min, found, known))
 
 
@@ -257,10 +254,9 @@ def _estimates(moves: Moves, goals: Goals, build: Build, robots: list[Robot], de
     placed = [k for k, robot in enumerate(robots) if robot.structure]
     near: list[list[int]] = []
     if placed:
-        cells = np.array([robots[k].cells for k in placed], dtype=np.int64).reshape(-1, 3)
-        fields = goals.fields[:, cells[:, 0], cells[:, 1], cells[:, 2]].reshape(len(goals.groups), len(placed), -1)
+        cells = np.array([robots[k].cells for k in placed], dtype=np.int64)
         parent = np.array(build.distances, dtype=np.int64)[:, None]
-        near = np.minimum(parent, np.maximum(0, fields.min(axis=2) - 1)).T.tolist()
+        near = np.minimum(parent, np.maximum(0, goals.nearest(cells) - 1)).T.tolist()
     by_robot = dict(zip(placed, near))
     blocking = moves.footprints
     far = tuple(FAR for _ in goals.groups), FAR

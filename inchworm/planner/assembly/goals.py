@@ -76,6 +76,13 @@ class Goals:
         field = self.groups[group].field
         return min((int(field[c]) for c in cells), default=FAR)
 
+    def nearest(self, cells: np.ndarray) -> np.ndarray:
+        """(groups, n): every group's distance from the nearest cell of each of ``cells``' n rows ((n, k, 3),
+        k > 0), read in one index."""
+        n, k, _ = cells.shape
+        flat = cells.reshape(-1, 3)
+        return self.fields[:, flat[:, 0], flat[:, 1], flat[:, 2]].reshape(len(self.groups), n, k).min(axis=2)
+
 
 def _sources(problem: Problem, moves: Moves, part: Part) -> frozenset[Cell]:
     if part.pose is None:
