@@ -239,8 +239,11 @@ def test_one_progress_line_for_both(tmp_path):
 @pytest.mark.slow
 def test_the_memory_limit_bounds_the_assembly_planner_too(cli, tmp_path):
     """The command's interpreter, numpy loaded, holds more than 120 MB of address space: under that limit the
-    assembly planner's child cannot map the arrays of the cube's grounding, and says so."""
-    result = cli("plan", EXAMPLES / "cube.yaml", "--actions", "paper", "bridge", "--memory-limit", "120",
+    assembly planner's child cannot grow, and says so. The cube at GS 40 (planned in under a second without the
+    limit) needs megabytes of arrays; the cube of examples/ needed so little that, as the inherited heap's free
+    space went, its child sometimes planned within what it already had."""
+    problem = write(cube(40, 25), tmp_path / "cube")
+    result = cli("plan", problem, "--actions", "paper", "bridge", "--memory-limit", "120",
                  "--time-limit", "4", "-o", tmp_path / "out")
     assert result.returncode == ExitCode.LIMIT, result.stdout + result.stderr
     assert "the assembly planner: the memory limit of 120 MB was reached; Fast Downward" in result.stderr
