@@ -9,7 +9,6 @@ import pytest
 
 import inchworm
 from inchworm.model.geometry import Pose
-from inchworm.planner.assembly import covered_share
 from inchworm.planner.assembly.tiling import tile, tiled
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -58,28 +57,29 @@ def test_cells_under_a_goal_pose_are_not_tiled_again(tmp_path):
     path = tmp_path / "both.yaml"
     path.write_text("grid: [12, 6, 4]\nrobots: 6\napertures: [{at: [0, 0, 1], axis: x}]\n"
                     "goal: {robots: [{at: [5, 2, 0], axis: x}],\n"
-                    "       occupied: [[5, 2, 0], [6, 2, 0], [7, 2, 0], [8, 2, 0], [9, 2, 0],\n"
+                    "       occupied: [[5, 2, 0], [6, 2, 0], [7, 2, 0], [8, 2, 0],\n"
                     "                  [5, 3, 0], [6, 3, 0], [7, 3, 0], [8, 3, 0]]}\n")
     guided = tiled(inchworm.load(path, PACKS).problem)
-    assert guided is not None
+    assert guided is not None and not guided.goal.occupied
     assert set(guided.goal.poses) == {Pose((5, 2, 0), 0), Pose((5, 3, 0), 0)}
-    assert guided.goal.occupied == ((9, 2, 0),)
-    assert covered_share(inchworm.load(path, PACKS).problem, guided) == 8 / 9
 
 
-def test_a_tiling_that_leaves_most_cells_over_gets_a_share_of_the_time_as_small(tmp_path):
-    """A letter's strokes tile into a pose and cells left over: the tiled goal is little help, and its fixed
-    poses may be the ones no rider reaches, so its search gets the share of the time its poses cover."""
-    path = tmp_path / "stroke.yaml"
-    stroke = [[5, 2, z] for z in range(6)] + [[6, 2, 5], [7, 2, 5]]  # a post 6 tall with a short arm
-    path.write_text("grid: [12, 6, 8]\nrobots: 6\napertures: [{at: [0, 0, 1], axis: x}]\n"
-                    f"goal: {{occupied: {stroke}}}\n")
-    problem = inchworm.load(path, PACKS).problem
-    guided = tiled(problem)
-    assert guided is not None and len(guided.goal.poses) == 1
-    assert covered_share(problem, guided) == 0.5
-    exact = inchworm.load(write(cube(12, 2, "cells"), tmp_path), PACKS).problem
-    assert covered_share(exact, tiled(exact)) == 1.0
+def test_a_tiling_that_leaves_cells_over_is_not_used(tmp_path):
+    """A letter's strokes may tile into poses and cells left over. The tiled goal then fixes poses no rider may
+    reach: on 11 mesh goals of seeds 13-17 and 101 every such search failed where the goal as given planned
+    (docs/assembly.md). So the cells are planned as given, and the plan line says nothing of a tiling."""
+    path = tmp_path / "ell.yaml"
+    ell = [[x, 2, 0] for x in range(5, 10)] + [[5, 3, 0], [5, 4, 0]]  # an L of 5 and 3 cells on the floor
+    path.write_text("grid: [12, 8, 4]\nrobots: 6\napertures: [{at: [0, 0, 1], axis: x}]\n"
+                    f"goal: {{occupied: {ell}}}\n")
+    task = inchworm.load(path, PACKS)
+    assert tile(frozenset(tuple(c) for c in ell))[0]  # poses can be cut from it, with cells left over
+    assert tiled(task.problem) is None
+    result = task.plan(planner="assembly", time_limit=60)
+    assert "tiled" not in result.detail and task.validate(result).ok
+    with_pose = path.parent / "with-pose.yaml"  # the goal's own pose holds the cells no run could
+    with_pose.write_text(path.read_text().replace("goal: {", "goal: {robots: [{at: [5, 2, 0], axis: y}], "))
+    assert tiled(inchworm.load(with_pose, PACKS).problem) is not None
 
 
 def test_the_tiled_problem_keeps_what_the_goal_asks(tmp_path):

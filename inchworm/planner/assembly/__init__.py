@@ -28,7 +28,7 @@ from inchworm.progress import Progress
 PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the parallel schedule
 PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the minimum
 PIPELINE_MIN_SECONDS = 0.75
-TILED_SHARE = 0.5  # of the time left (times the share it covers), for the goal's cells tiled by poses first
+TILED_SHARE = 0.5  # of the time left, for the goal's cells tiled exactly by poses first
 TILED_SECONDS = 60.0  # the same without a time limit
 
 if TYPE_CHECKING:
@@ -36,21 +36,15 @@ if TYPE_CHECKING:
     from inchworm.planner.assembly.capacity import Capacity
 
 
-def covered_share(problem: Problem, guided: Problem) -> float:
-    """The share of ``problem``'s goal cells that ``guided`` (its tiling, ``tiling.tiled``) holds by poses."""
-    return 1.0 - len(guided.goal.occupied) / len(problem.goal.occupied)
-
-
 def _tiled_first(problem: Problem, moves: Moves, deadline: float | None, report, improve: bool,
                  capacity: Capacity | None) -> tuple[Outcome, str]:
-    """The build order for the goal's cells tiled by poses (``tiling``) within a share of the time (less as the
-    tiling leaves more cells over), else for the goal as given; and what the plan line says of the tiling."""
+    """The build order for the goal's cells tiled exactly by poses (``tiling``) within a share of the time, else
+    for the goal as given; and what the plan line says of the tiling."""
     guided = tiled(problem)
     note = ""
     if guided is not None:
         now = time.monotonic()
-        covered = covered_share(problem, guided)
-        share = now + covered * (TILED_SECONDS if deadline is None else TILED_SHARE * max(0.0, deadline - now))
+        share = now + (TILED_SECONDS if deadline is None else TILED_SHARE * max(0.0, deadline - now))
         poses = len(guided.goal.poses) - len(problem.goal.poses)
         try:
             outcome = search(guided, moves, goals_of(guided, moves), share if deadline is None else min(share, deadline),

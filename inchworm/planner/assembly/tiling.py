@@ -4,9 +4,10 @@ An ``occupied`` goal asks only that each cell hold a connector; any robots may d
 search reads a goal of poses far better (a robot that would overlap a missing goal pose is
 pruned, and each pose has its placing riders' distance field), so when the cells can be
 cut into straight runs of four, the planner first plans for those poses: every plan for
-them covers every cell, so it is a plan for the cells. Cells no exact tiling covers stay
-cells. When the tiled goal finds no plan in its share of the time, the cells are planned
-as given (docs/assembly.md, "Cells tiled by poses").
+them covers every cell, so it is a plan for the cells. Only an exact tiling is used: a
+partial one fixes poses that no rider may reach, and its cells left over guide nothing.
+When the tiled goal finds no plan in its share of the time, the cells are planned as given
+(docs/assembly.md, "Cells tiled by poses").
 """
 
 from __future__ import annotations
@@ -86,17 +87,13 @@ def tile(cells: frozenset[Cell], budget: int = TILING_BUDGET) -> tuple[list[Pose
 
 
 def tiled(problem: Problem) -> Problem | None:
-    """``problem`` with its occupied cells replaced by the poses of a tiling (and the cells it leaves);
-    None when no pose can be cut from them. Cells the goal's own poses cover are not tiled again (nor kept:
-    those poses hold them)."""
+    """``problem`` with its occupied cells replaced by the poses of an exact tiling; None when the search
+    finds none. Cells the goal's own poses cover are not tiled again (nor kept: those poses hold them)."""
     posed = {c for pose in problem.goal.poses for c in pose.cells()}
     cells = frozenset(problem.goal.occupied) - posed
-    if len(cells) < ROBOT_LENGTH:
+    if not cells or len(cells) % ROBOT_LENGTH:
         return None
-    poses, _ = tile(cells)
-    if not poses:
+    poses, left = tile(cells)
+    if left:
         return None
-    covered = posed | {c for pose in poses for c in pose.cells()}
-    goal = replace(problem.goal, occupied=tuple(c for c in problem.goal.occupied if c not in covered),
-                   poses=problem.goal.poses + tuple(poses))
-    return replace(problem, goal=goal)
+    return replace(problem, goal=replace(problem.goal, occupied=(), poses=problem.goal.poses + tuple(poses)))
