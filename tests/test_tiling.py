@@ -133,3 +133,30 @@ def test_a_pose_off_the_apertures_line_is_placed_by_a_second_focused_pass(second
     else:
         assert clock.explored <= 2 * SUBGOAL_BUDGET + 2
         assert 0 not in goals.by_group, "the second pass placed it"
+
+
+def test_a_tiling_with_a_pose_no_scaffold_chain_reaches_is_not_tried(tmp_path):
+    """A wall of 4 by 4 cells tiles into four bars stacked in its plane; nothing carries the placement of a bar
+    on a bar there, so the tiled goal cannot be built and the cells are planned as given (a wall at GS 21 of seed
+    23 spent 30 s in the tiled search, then planned as given in 1 s)."""
+    from inchworm.model.grounding import build_schemas, canonical_schemas
+    from inchworm.planner.assembly.goals import goals_of
+    from inchworm.planner.assembly.transit import Moves
+
+    path = tmp_path / "wall.yaml"
+    wall = [[x, 4, z] for x in range(5, 9) for z in range(4)]
+    path.write_text("grid: [12, 8, 8]\nrobots: 16\napertures: [{at: [0, 0, 1], axis: x}]\n"
+                    f"goal: {{occupied: {wall}}}\n")
+    task = inchworm.load(path, PACKS)
+    guided = tiled(task.problem)
+    assert guided is not None and {p.axis for p in guided.goal.poses} == {0}  # four bars along x, stacked
+    moves = Moves.of(guided, canonical_schemas(build_schemas(task.specs)))
+    goals = goals_of(guided, moves)
+    stacked = sorted(goals.parts[goals.groups[g].parts[0]].pose.origin[2] for g in goals.unchained(guided, moves))
+    assert stacked == [1, 2, 3]  # the bar on the floor has its chain, the three above it none
+    result = task.plan(planner="assembly", time_limit=60)
+    assert "one of which no scaffold chain reaches" in result.detail and task.validate(result).ok
+    cube_task = inchworm.load(write(cube(12, 2, "cells"), tmp_path), PACKS)
+    cube_goal = tiled(cube_task.problem)
+    cube_moves = Moves.of(cube_goal, canonical_schemas(build_schemas(cube_task.specs)))
+    assert goals_of(cube_goal, cube_moves).unchained(cube_goal, cube_moves) == []

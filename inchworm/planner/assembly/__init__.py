@@ -39,19 +39,24 @@ if TYPE_CHECKING:
 def _tiled_first(problem: Problem, moves: Moves, deadline: float | None, report, improve: bool,
                  capacity: Capacity | None) -> tuple[Outcome, str]:
     """The build order for the goal's cells tiled exactly by poses (``tiling``) within a share of the time, else
-    for the goal as given; and what the plan line says of the tiling."""
+    for the goal as given; and what the plan line says of the tiling. A tiling with a pose that no scaffold chain
+    reaches (a bar stacked on a bar in a wall's plane) is not tried: its search would only spend the share."""
     guided = tiled(problem)
     note = ""
     if guided is not None:
-        now = time.monotonic()
-        share = now + (TILED_SECONDS if deadline is None else TILED_SHARE * max(0.0, deadline - now))
+        goals = goals_of(guided, moves)
         poses = len(guided.goal.poses) - len(problem.goal.poses)
-        try:
-            outcome = search(guided, moves, goals_of(guided, moves), share if deadline is None else min(share, deadline),
-                             report, improve, capacity)
-            return outcome, f", the goal's cells tiled by {poses} poses"
-        except (LimitError, NoPlanError):
-            note = f", the goal's cells as given (tiled by {poses} poses, no plan in its share of the time)"
+        if goals.unchained(guided, moves):
+            note = f", the goal's cells as given (tiled by {poses} poses, one of which no scaffold chain reaches)"
+        else:
+            now = time.monotonic()
+            share = now + (TILED_SECONDS if deadline is None else TILED_SHARE * max(0.0, deadline - now))
+            try:
+                outcome = search(guided, moves, goals, share if deadline is None else min(share, deadline),
+                                 report, improve, capacity)
+                return outcome, f", the goal's cells tiled by {poses} poses"
+            except (LimitError, NoPlanError):
+                note = f", the goal's cells as given (tiled by {poses} poses, no plan in its share of the time)"
     return search(problem, moves, goals_of(problem, moves), deadline, report, improve, capacity), note
 
 

@@ -68,6 +68,12 @@ class Goals:
                                            by_group={})
         return self.by_group[group]
 
+    def unchained(self, problem: Problem, moves: Moves) -> list[int]:
+        """The groups that no scaffold chain reaches from the rails or ``problem``'s structure (``of_group``)."""
+        starts = [None, *problem.structure]
+        return [g for g in range(len(self.groups))
+                if (chains := self.of_group(problem, moves, g).chains).gap(starts) > chains.horizon]
+
     def groups_of(self, parts: frozenset[int] | set[int]) -> set[int]:
         """The groups the goal ``parts`` belong to."""
         return {self.group_of[i] for i in parts}
