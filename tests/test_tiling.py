@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
@@ -9,11 +10,12 @@ import pytest
 
 import inchworm
 from inchworm.model.geometry import Pose
-from inchworm.planner.assembly.tiling import tile, tiled
+from inchworm.planner.assembly.tiling import cover, covered, tile, tiled
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 
 from assembly_tasks import SYMMETRIES, cube, transformed, write  # noqa: E402
+from test_parsers import VALIDATE  # noqa: E402
 
 PACKS = ("paper", "bridge")
 
@@ -155,8 +157,69 @@ def test_a_tiling_with_a_pose_no_scaffold_chain_reaches_is_not_tried(tmp_path):
     stacked = sorted(goals.parts[goals.groups[g].parts[0]].pose.origin[2] for g in goals.unchained(guided, moves))
     assert stacked == [1, 2, 3]  # the bar on the floor has its chain, the three above it none
     result = task.plan(planner="assembly", time_limit=60)
-    assert "one of which no scaffold chain reaches" in result.detail and task.validate(result).ok
+    assert "tiled by 4 poses, no plan" not in result.detail and task.validate(result).ok
     cube_task = inchworm.load(write(cube(12, 2, "cells"), tmp_path), PACKS)
     cube_goal = tiled(cube_task.problem)
     cube_moves = Moves.of(cube_goal, canonical_schemas(build_schemas(cube_task.specs)))
     assert goals_of(cube_goal, cube_moves).unchained(cube_goal, cube_moves) == []
+
+
+def test_a_cover_may_stick_out_of_the_goal_where_it_fits():
+    row = frozenset((x, 0, 0) for x in range(6))  # six cells: no exact tiling by runs of four
+    inside = lambda limit: lambda pose: all(0 <= c[0] < limit and 0 <= c[1] < 4 and c[2] == 0 for c in pose.cells())  # noqa: E731
+    poses = cover(row, inside(8), lambda pose: 0)
+    assert poses is not None and row <= set(_cells(poses)) and len(set(_cells(poses))) == 4 * len(poses)
+    assert set(_cells(poses)) - row  # a pose sticks out
+    narrow = cover(row, inside(6), lambda pose: 0)  # no room past x = 5: the last cells are held across the row
+    assert narrow is not None and row <= set(_cells(narrow)) and all(c[0] < 6 for c in _cells(narrow))
+    assert any(p.axis == 1 for p in narrow)
+    assert cover(row, inside(8), lambda pose: None) is None  # no pose has a chain
+    shortest = cover(row, inside(8), lambda pose: 1 if pose.axis == 0 else 0)
+    assert shortest is not None and all(p.axis == 1 for p in shortest)  # the shortest chains first
+
+
+def _wall(tmp_path):
+    path = tmp_path / "wall.yaml"
+    wall = [[x, 4, z] for x in range(5, 12) for z in range(4)]  # 7 by 4 cells, standing across y
+    path.write_text("grid: [16, 10, 8]\nrobots: 30\napertures: [{at: [0, 0, 1], axis: x}]\n"
+                    f"goal: {{occupied: {wall}}}\n")
+    return path, {tuple(c) for c in wall}
+
+
+def test_a_walls_cover_holds_it_by_poses_each_with_a_scaffold_chain(tmp_path):
+    from inchworm.model.grounding import build_schemas, canonical_schemas
+    from inchworm.planner.assembly.goals import pose_chain
+    from inchworm.planner.assembly.transit import Moves
+
+    path, wall = _wall(tmp_path)
+    task = inchworm.load(path, PACKS)
+    moves = Moves.of(task.problem, canonical_schemas(build_schemas(task.specs)))
+    held = covered(task.problem, lambda pose: pose_chain(task.problem, moves, pose))
+    assert held is not None and not held.goal.occupied
+    cells = _cells(list(held.goal.poses))
+    assert len(cells) == len(set(cells)) and wall <= set(cells) and set(cells) - wall
+    assert all(pose_chain(task.problem, moves, pose) is not None for pose in held.goal.poses)
+    assert all(not task.problem.forbidden(c) for c in cells)
+
+
+@pytest.mark.slow
+def test_a_wall_is_planned_through_its_cover(tmp_path, monkeypatch):
+    """With no time for the goal as given first, the wall is planned through its cover; the plan holds every
+    cell of the wall, and VAL and unified-planning accept it."""
+    from inchworm.authoring.up_verdicts import Judge
+    from inchworm.planner import assembly
+
+    monkeypatch.setattr(assembly, "GIVEN_FIRST_SHARE", 0.0)
+    path, wall = _wall(tmp_path)
+    task = inchworm.load(path, PACKS)
+    result = task.plan(planner="assembly", time_limit=120)
+    assert "the goal's cells covered by" in result.detail
+    assert task.validate(result).ok
+    assert wall <= {c for r in result.states[-1].robots for c in r.cells}
+    domain, problem = task.write_pddl(tmp_path / "pddl")
+    plan = tmp_path / "plan.txt"
+    plan.write_text("".join(label + "\n" for label in result.labels))
+    val = subprocess.run([str(VALIDATE), str(domain), str(problem), str(plan)], capture_output=True, text=True,
+                         timeout=600, check=False)
+    assert val.returncode == 0 and "Plan valid" in val.stdout
+    assert Judge(task.to_up()).validate(list(result.labels)).failed_step is None

@@ -17,10 +17,10 @@ from inchworm.errors import LimitError, NoPlanError
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.model.problem import Problem
 from inchworm.model.symmetry import IDENTITY, Canonical, canonical, schema_index
-from inchworm.planner.assembly.goals import goals_of
+from inchworm.planner.assembly.goals import Goals, goals_of, pose_chain
 from inchworm.planner.assembly.order import Outcome, search
 from inchworm.planner.assembly.pipeline import pipelined
-from inchworm.planner.assembly.tiling import tiled
+from inchworm.planner.assembly.tiling import covered, tiled
 from inchworm.planner.assembly.transit import Moves
 from inchworm.planner.base import Found, PlanOptions
 from inchworm.progress import Progress
@@ -28,36 +28,65 @@ from inchworm.progress import Progress
 PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the parallel schedule
 PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the minimum
 PIPELINE_MIN_SECONDS = 0.75
-TILED_SHARE = 0.5  # of the time left, for the goal's cells tiled exactly by poses first
-TILED_SECONDS = 60.0  # the same without a time limit
+GUIDED_SHARE = 0.5  # of the time left, for the goal's cells held by poses (a tiling or a cover)
+GIVEN_FIRST_SHARE = 0.15  # of the time left, for the goal's cells as given before a cover is tried
+GUIDED_SECONDS = 60.0  # the same without a time limit
+COVER_SHARE = 0.1  # of the time left, for finding the cover
+COVER_SECONDS = 10.0  # the same without a time limit
 
 if TYPE_CHECKING:
     from inchworm.compiler.task import CompiledTask
     from inchworm.planner.assembly.capacity import Capacity
 
 
-def _tiled_first(problem: Problem, moves: Moves, deadline: float | None, report, improve: bool,
-                 capacity: Capacity | None) -> tuple[Outcome, str]:
-    """The build order for the goal's cells tiled exactly by poses (``tiling``) within a share of the time, else
-    for the goal as given; and what the plan line says of the tiling. A tiling with a pose that no scaffold chain
-    reaches (a bar stacked on a bar in a wall's plane) is not tried: its search would only spend the share."""
-    guided = tiled(problem)
-    note = ""
-    if guided is not None:
-        goals = goals_of(guided, moves)
-        poses = len(guided.goal.poses) - len(problem.goal.poses)
-        if goals.unchained(guided, moves):
-            note = f", the goal's cells as given (tiled by {poses} poses, one of which no scaffold chain reaches)"
-        else:
-            now = time.monotonic()
-            share = now + (TILED_SECONDS if deadline is None else TILED_SHARE * max(0.0, deadline - now))
-            try:
-                outcome = search(guided, moves, goals, share if deadline is None else min(share, deadline),
-                                 report, improve, capacity)
-                return outcome, f", the goal's cells tiled by {poses} poses"
-            except (LimitError, NoPlanError):
-                note = f", the goal's cells as given (tiled by {poses} poses, no plan in its share of the time)"
-    return search(problem, moves, goals_of(problem, moves), deadline, report, improve, capacity), note
+def _search_until(problem: Problem, moves: Moves, goals: Goals, share: float, deadline: float | None, report,
+                  improve: bool, capacity: Capacity | None) -> Outcome | None:
+    """``search`` within ``share`` of the time left (of ``GUIDED_SECONDS`` without a deadline); None when it
+    finds no plan by then, exhausted or out of time."""
+    now = time.monotonic()
+    until = now + share * (GUIDED_SECONDS if deadline is None else max(0.0, deadline - now))
+    try:
+        return search(problem, moves, goals, until if deadline is None else min(until, deadline), report, improve,
+                      capacity)
+    except (LimitError, NoPlanError):
+        return None
+
+
+def _guided_first(problem: Problem, moves: Moves, deadline: float | None, report, improve: bool,
+                  capacity: Capacity | None) -> tuple[Outcome, str]:
+    """The build order for a goal of cells: first held by the poses of an exact tiling when a scaffold chain
+    reaches each (half the time); else as given, briefly, then held by a cover whose poses may stick out of the
+    goal (half the time left); then as given. Also what the plan line says of it (docs/assembly.md)."""
+    tiling, aside = tiled(problem), ""
+    if tiling is not None:
+        goals = goals_of(tiling, moves)
+        poses = len(tiling.goal.poses) - len(problem.goal.poses)
+        if not goals.unchained(tiling, moves):
+            found = _search_until(tiling, moves, goals, GUIDED_SHARE, deadline, report, improve, capacity)
+            if found is not None:
+                return found, f", the goal's cells tiled by {poses} poses"
+            return (search(problem, moves, goals_of(problem, moves), deadline, report, improve, capacity),
+                    f", the goal's cells as given (tiled by {poses} poses, no plan in its share of the time)")
+        aside = f"; tiled by {poses} poses, one of which no scaffold chain reaches"
+    given = goals_of(problem, moves)
+    if not problem.goal.occupied:
+        return search(problem, moves, given, deadline, report, improve, capacity), ""
+    found = _search_until(problem, moves, given, GIVEN_FIRST_SHARE, deadline, report, improve, capacity)
+    if found is not None:
+        return found, ", the goal's cells as given"
+    now = time.monotonic()
+    until = now + (COVER_SECONDS if deadline is None else COVER_SHARE * max(0.0, deadline - now))
+    held = covered(problem, lambda pose: pose_chain(problem, moves, pose), until)
+    if held is None:
+        how = "no cover by poses with scaffold chains"
+    else:
+        poses = len(held.goal.poses) - len(problem.goal.poses)
+        found = _search_until(held, moves, goals_of(held, moves), GUIDED_SHARE, deadline, report, improve, capacity)
+        if found is not None:
+            return found, f", the goal's cells covered by {poses} poses{aside}"
+        how = f"covered by {poses} poses, no plan in its share of the time"
+    return (search(problem, moves, given, deadline, report, improve, capacity),
+            f", the goal's cells as given, again ({how}{aside})")
 
 
 def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
@@ -77,7 +106,7 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     progress.show("assembly planner", "reading the goal")
     try:
         report = (lambda detail: progress.show("assembly planner", detail)) if options.progress else None
-        outcome, tiling = _tiled_first(problem, moves, deadline, report, options.improve, capacity)
+        outcome, tiling = _guided_first(problem, moves, deadline, report, options.improve, capacity)
         actions, timing, checked = outcome.actions, "", False
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")

@@ -70,9 +70,7 @@ class Goals:
 
     def unchained(self, problem: Problem, moves: Moves) -> list[int]:
         """The groups that no scaffold chain reaches from the rails or ``problem``'s structure (``of_group``)."""
-        starts = [None, *problem.structure]
-        return [g for g in range(len(self.groups))
-                if (chains := self.of_group(problem, moves, g).chains).gap(starts) > chains.horizon]
+        return [g for g in range(len(self.groups)) if site_chain(problem, self.of_group(problem, moves, g).chains) is None]
 
     def groups_of(self, parts: frozenset[int] | set[int]) -> set[int]:
         """The groups the goal ``parts`` belong to."""
@@ -243,6 +241,20 @@ class Chains:
 
     def gap(self, poses) -> int:
         return min((d for d in map(self.length, poses) if d is not None), default=self.horizon + 1)
+
+
+def site_chain(problem: Problem, chains: Chains) -> int | None:
+    """The chain that ``chains`` puts behind the rails or the nearest of ``problem``'s structure; None when none
+    was labelled."""
+    length = chains.gap([None, *problem.structure])
+    return length if length <= chains.horizon else None
+
+
+def pose_chain(problem: Problem, moves: Moves, pose: Pose) -> int | None:
+    """How many robots, each placed from the last, lead from the rails or the structure to a placement of
+    ``pose`` (``chains_to``, a relaxation); None when no chain was found."""
+    part = Part(frozenset(pose.cells()), pose, POSE_WEIGHT)
+    return site_chain(problem, chains_to(problem, moves, (part,), GROUP_CHAIN_BUDGET))
 
 
 def chains_to(problem: Problem, moves: Moves, parts: tuple[Part, ...], budget: int = CHAIN_BUDGET) -> Chains:
