@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
 import sys
 from pathlib import Path
 
@@ -15,7 +14,9 @@ from inchworm.planner.assembly.tiling import cover, covered, tile, tiled
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 
 from assembly_tasks import SYMMETRIES, cube, transformed, write  # noqa: E402
-from test_parsers import VALIDATE  # noqa: E402
+from test_assembly import val_accepts  # noqa: E402
+from test_planning import up_validate  # noqa: E402
+from unified_planning.engines.results import ValidationResultStatus  # noqa: E402
 
 PACKS = ("paper", "bridge")
 
@@ -206,7 +207,6 @@ def test_a_walls_cover_holds_it_by_poses_each_with_a_scaffold_chain(tmp_path):
 def test_a_wall_is_planned_through_its_cover(tmp_path, monkeypatch):
     """With no time for the goal as given first, the wall is planned through its cover; the plan holds every
     cell of the wall, and VAL and unified-planning accept it."""
-    from inchworm.authoring.up_verdicts import Judge
     from inchworm.planner import assembly
 
     monkeypatch.setattr(assembly, "GIVEN_FIRST_SHARE", 0.0)
@@ -216,10 +216,7 @@ def test_a_wall_is_planned_through_its_cover(tmp_path, monkeypatch):
     assert "the goal's cells covered by" in result.detail
     assert task.validate(result).ok
     assert wall <= {c for r in result.states[-1].robots for c in r.cells}
-    domain, problem = task.write_pddl(tmp_path / "pddl")
-    plan = tmp_path / "plan.txt"
-    plan.write_text("".join(label + "\n" for label in result.labels))
-    val = subprocess.run([str(VALIDATE), str(domain), str(problem), str(plan)], capture_output=True, text=True,
-                         timeout=600, check=False)
-    assert val.returncode == 0 and "Plan valid" in val.stdout
-    assert Judge(task.to_up()).validate(list(result.labels)).failed_step is None
+    task.write_pddl(tmp_path)
+    (tmp_path / "plan.txt").write_text("".join(label + "\n" for label in result.labels))
+    assert val_accepts(tmp_path)
+    assert up_validate(tmp_path) == ValidationResultStatus.VALID
