@@ -177,6 +177,8 @@ def test_a_cover_may_stick_out_of_the_goal_where_it_fits():
     assert cover(row, inside(8), lambda pose: None) is None  # no pose has a chain
     shortest = cover(row, inside(8), lambda pose: 1 if pose.axis == 0 else 0)
     assert shortest is not None and all(p.axis == 1 for p in shortest)  # the shortest chains first
+    plate = frozenset((x, 0, z) for x in range(1001) for z in range(20))  # 20,020 cells: no exact tiling
+    assert cover(plate, lambda pose: True, lambda pose: 0, deadline=0.0) is None  # gives up at its deadline
 
 
 def _wall(tmp_path):

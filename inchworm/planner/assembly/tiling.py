@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
 from inchworm.model.problem import Problem
@@ -184,7 +185,7 @@ def covered(problem: Problem, chain: Callable[[Pose], int | None], deadline: flo
     if not cells:
         return None
     poses = cover(cells, lambda pose: all(not problem.forbidden(c) and c not in held and c not in waiting
-                                          for c in pose.cells()), chain, deadline=deadline)
+                                          for c in pose.cells()), lru_cache(maxsize=None)(chain), deadline=deadline)
     if poses is None:
         return None
     goal = replace(problem.goal, occupied=tuple(c for c in problem.goal.occupied if c in waiting),
