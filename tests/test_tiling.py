@@ -14,9 +14,9 @@ from inchworm.planner.assembly.tiling import cover, covered, tile, tiled
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 
 from assembly_tasks import SYMMETRIES, cube, transformed, write  # noqa: E402
-from test_assembly import val_accepts  # noqa: E402
-from test_planning import up_validate  # noqa: E402
-from unified_planning.engines.results import ValidationResultStatus  # noqa: E402
+from test_assembly import val_accepts
+from test_planning import up_validate
+from unified_planning.engines.results import ValidationResultStatus
 
 PACKS = ("paper", "bridge")
 
@@ -167,7 +167,7 @@ def test_a_tiling_with_a_pose_no_scaffold_chain_reaches_is_not_tried(tmp_path):
 
 def test_a_cover_may_stick_out_of_the_goal_where_it_fits():
     row = frozenset((x, 0, 0) for x in range(6))  # six cells: no exact tiling by runs of four
-    inside = lambda limit: lambda pose: all(0 <= c[0] < limit and 0 <= c[1] < 4 and c[2] == 0 for c in pose.cells())  # noqa: E731
+    inside = lambda limit: lambda pose: all(0 <= c[0] < limit and 0 <= c[1] < 4 and c[2] == 0 for c in pose.cells())
     poses = cover(row, inside(8), lambda pose: 0)
     assert poses is not None and row <= set(_cells(poses)) and len(set(_cells(poses))) == 4 * len(poses)
     assert set(_cells(poses)) - row  # a pose sticks out
