@@ -143,6 +143,21 @@ def pose_of(cells: tuple[Cell, ...] | list[Cell]) -> Pose:
     return Pose(low, axis)
 
 
+def poses_over(cells: tuple[Cell, ...] | list[Cell]) -> list[Pose]:
+    """The robot poses whose four connectors include every one of ``cells`` (non-empty), along x, y, z, each from
+    the one that starts at the first cell back."""
+    first = cells[0]
+    found = []
+    for axis in range(3):
+        for back in range(ROBOT_LENGTH):
+            origin = list(first)
+            origin[axis] -= back
+            pose = Pose((origin[0], origin[1], origin[2]), axis)
+            if set(cells) <= set(pose.cells()):
+                found.append(pose)
+    return found
+
+
 def is_bar(cells: tuple[Cell, ...]) -> bool:
     """True when the cells are four consecutive connectors along one axis, in order."""
     if len(cells) != ROBOT_LENGTH:

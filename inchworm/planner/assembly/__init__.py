@@ -29,8 +29,8 @@ PIPELINE_SECONDS = 2.0  # at most this long re-timing the deliveries for the par
 PIPELINE_SHARE = 0.1  # and at most a tenth of the search's time beyond the minimum
 PIPELINE_MIN_SECONDS = 0.75
 GUIDED_SHARE = 0.5  # of the time left, for the goal's cells held by poses (a tiling or a cover)
+GUIDED_SECONDS = 60.0  # the time left that the shares are of, without a time limit
 GIVEN_FIRST_SHARE = 0.15  # of the time left, for the goal's cells as given before a cover is tried
-GUIDED_SECONDS = 60.0  # the same without a time limit
 COVER_SHARE = 0.1  # of the time left, for finding the cover
 COVER_SECONDS = 10.0  # the same without a time limit
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of, sub
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of, poses_over, sub
 from inchworm.model.grounding import GroundAction, WorldMasks, window
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves
@@ -184,20 +184,6 @@ def goals_of(problem: Problem, moves: Moves) -> Goals:
     return Goals(parts, tuple(groups), tuple(group_of), chains_to(problem, moves, parts) if parts else None, fields)
 
 
-def _covering(cells: tuple[Cell, ...]) -> list[Pose]:
-    """The robot poses whose four connectors include every one of ``cells``."""
-    first = cells[0]
-    found = []
-    for axis in range(3):
-        for k in range(ROBOT_LENGTH):
-            origin = list(first)
-            origin[axis] -= k
-            pose = Pose((origin[0], origin[1], origin[2]), axis)
-            if set(cells) <= set(pose.cells()):
-                found.append(pose)
-    return found
-
-
 @dataclass(frozen=True)
 class _Carrying:
     """One placement seen from the robot it places: offsets from that robot's origin."""
@@ -209,7 +195,7 @@ class _Carrying:
         """The robots (origins relative) holding every gripped cell the rails do not (bit k: cell k is rail)."""
         cells = tuple(tuple(int(v) for v in c) for k, c in enumerate(self.gripped) if not rail_bits >> k & 1)
         body = {tuple(int(v) for v in c) for c in self.body}
-        return [q for q in _covering(cells) if body.isdisjoint(q.cells())] if cells else []
+        return [q for q in poses_over(cells) if body.isdisjoint(q.cells())] if cells else []
 
 
 def _carrying(moves: Moves, axis: int) -> list[_Carrying]:
@@ -293,7 +279,7 @@ def _target_poses(parts: tuple[Part, ...]) -> dict[Pose, None]:
             targets[part.pose] = None
         else:
             for cell in part.cells:
-                targets.update(dict.fromkeys(_covering((cell,))))
+                targets.update(dict.fromkeys(poses_over((cell,))))
     return targets
 
 

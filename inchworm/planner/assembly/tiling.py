@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, poses_over
 from inchworm.model.problem import Problem
 
 TILING_BUDGET = 2_000  # decisions of the exact-cover search, backtracking included, before it settles
@@ -158,22 +158,18 @@ def cover(cells: frozenset[Cell], fits: Callable[[Pose], bool], chain: Callable[
 
 
 def _runs_over(cell: Cell, cells: frozenset[Cell], used: set[Cell], fits: Callable[[Pose], bool],
-               chain: Callable[[Pose], int | None]) -> list[Pose | None]:
+               chain: Callable[[Pose], int | None]) -> list[Pose]:
     """The poses over ``cell`` clear of ``used`` that ``fits`` allows and some chain reaches: the shortest chain
     first, then the most goal cells held, then along x, y, z."""
     runs = []
-    for axis in range(3):
-        for back in range(ROBOT_LENGTH):
-            origin = list(cell)
-            origin[axis] -= back
-            pose = Pose((origin[0], origin[1], origin[2]), axis)
-            body = pose.cells()
-            if any(c in used for c in body) or not fits(pose):
-                continue
-            length = chain(pose)
-            if length is not None:
-                runs.append((length, -sum(c in cells for c in body), axis, back, pose))
-    return [run[-1] for run in sorted(runs, key=lambda run: run[:4])]
+    for order, pose in enumerate(poses_over((cell,))):
+        body = pose.cells()
+        if any(c in used for c in body) or not fits(pose):
+            continue
+        length = chain(pose)
+        if length is not None:
+            runs.append((length, -sum(c in cells for c in body), order, pose))
+    return [run[-1] for run in sorted(runs, key=lambda run: run[:3])]
 
 
 def covered(problem: Problem, chain: Callable[[Pose], int | None], deadline: float | None = None) -> Problem | None:
