@@ -9,7 +9,8 @@ Two sets of tasks, each unreachable with its packs:
 
 For each task: ``unreachable_reason`` (what ``plan`` runs before searching; loading excluded,
 median of ``--repeats``, wall-clock and this process's CPU time: on a shared machine the CPU
-time is what an idle one would take), and once Fast Downward's translator on the CaCo PDDL of the same task
+time is what an idle one would take), the same without open supports (``loose_s``: the looser
+fixpoint that prunes the FDR, the pre-check until open supports came), and once Fast Downward's translator on the CaCo PDDL of the same task
 with a time limit (the time it takes before any search could start). Prints a table and
 writes benchmarks/results/reach.csv.
 
@@ -65,6 +66,11 @@ def measure(family: str, gs: int, packs: tuple[str, ...], repeats: int, translat
             cpu.append(time.process_time() - start_cpu)
         if line is None:
             raise AssertionError(f"{family} GS {gs}: the relaxation did not prove the goal unreachable")
+        loose = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            unreachable_reason(task.problem, task.specs, seconds=None, open_support=False)
+            loose.append(time.perf_counter() - start)
         seconds, status = None, f"not run (GS > {translator_gs})"
         if gs <= translator_gs:
             domain, problem = task.write_pddl(work)
@@ -72,7 +78,7 @@ def measure(family: str, gs: int, packs: tuple[str, ...], repeats: int, translat
             seconds, status = round(run.seconds, 2), run.status
     ours = statistics.median(times)
     return {"family": family, "gs": gs, "packs": "+".join(packs), "relaxation_s": round(ours, 3),
-            "relaxation_cpu_s": round(statistics.median(cpu), 3),
+            "relaxation_cpu_s": round(statistics.median(cpu), 3), "loose_s": round(statistics.median(loose), 3),
             "translator_s": seconds, "translator_status": status,
             "ratio": round(seconds / ours, 1) if status == "ok" else None, "reason": line}
 
@@ -86,7 +92,7 @@ def main() -> None:
                         help="run the translator up to this size (beyond, it runs out of any sensible time)")
     args = parser.parse_args()
     rows = []
-    print(f"{'task':<14} {'packs':<13} {'relaxation s':>12} {'(CPU s)':>8} {'translator s':>13}  ratio")
+    print(f"{'task':<14} {'packs':<13} {'relaxation s':>12} {'(CPU s)':>8} {'loose s':>8} {'translator s':>13}  ratio")
     for family, (packs, sizes) in SETS.items():
         for gs in (QUICK[family] if args.quick else sizes):
             row = measure(family, gs, packs, args.repeats, args.translator_limit, args.translator_gs)
@@ -96,9 +102,10 @@ def main() -> None:
                 status if row["translator_s"] is None else f">{row['translator_s']:.0f} ({status})"
             ratio = f"{row['ratio']}x" if row["ratio"] is not None else "-"
             print(f"{family + ' GS ' + str(gs):<14} {row['packs']:<13} {row['relaxation_s']:>12.3f} "
-                  f"{row['relaxation_cpu_s']:>8.3f} {shown:>13}  {ratio}", flush=True)
+                  f"{row['relaxation_cpu_s']:>8.3f} {row['loose_s']:>8.3f} {shown:>13}  {ratio}", flush=True)
     ratios = [r["ratio"] for r in rows if r["ratio"] is not None]
-    print(f"median relaxation {statistics.median(r['relaxation_s'] for r in rows):.3f} s, "
+    print(f"median relaxation {statistics.median(r['relaxation_s'] for r in rows):.3f} s "
+          f"(without open supports {statistics.median(r['loose_s'] for r in rows):.3f} s), "
           f"slowest {max(r['relaxation_s'] for r in rows):.3f} s; median ratio "
           f"{round(statistics.median(ratios), 1) if ratios else '-'}x where the translator finished")
     RESULTS.mkdir(parents=True, exist_ok=True)

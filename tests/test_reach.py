@@ -16,7 +16,14 @@ from PIL import Image
 from conftest import EXAMPLES, run_cli
 from sites import random_sites
 import inchworm
-from inchworm.compiler.reach import boxed_reach, crop, missing_parts, reach_map, unreachable_reason
+from inchworm.compiler.reach import (
+    boxed_reach,
+    canonical_poses,
+    crop,
+    missing_parts,
+    reach_map,
+    unreachable_reason,
+)
 from inchworm.compiler.reachability import relaxed_reach
 from inchworm.errors import ExitCode, InputError, LimitError, NoPlanError
 from inchworm.model.geometry import Pose
@@ -403,3 +410,48 @@ def test_the_box_gives_the_whole_grids_fixpoint_on_a_site(tmp_path):
     cropped = crop(task.problem, np.array([0, 2, 0]), np.array([35, 10, 10]))
     assert [a.closed for a in cropped.apertures] == [True] and cropped.apertures[0].pose.origin == (0, 4, 1)
     assert cropped.transit[0].cells[0] == (28, 4, 1) and cropped.failed[0].cells[0] == (20, 4, 1)
+
+
+# A placement that failed at the end of the floor line: the robot lies dead on it, and nothing can ride past.
+DEAD_ON_THE_LINE = """
+grid: [17, 5, 7]
+robots: 8
+apertures:
+  - {at: [0, 0, 1], axis: x}
+structure:
+  - {name: s1, at: [4, 0, 0], axis: x}
+  - {name: s2, at: [8, 0, 0], axis: x}
+failed:
+  - {name: f1, at: [9, 0, 1], axis: x}
+goal:
+  robots:
+    - {at: [13, 0, 0], axis: x}
+"""
+
+
+@pytest.mark.fd
+@pytest.mark.slow
+def test_a_robot_stands_only_on_structure_that_does_not_go_on_into_it(tmp_path):
+    """Posts and beams still rise past the dead robot, and posts hang back down to the floor beyond it, but no
+    floor line lies there to ride on: a rider's supports are post tops, not post cells it would share. Without
+    that rule the relaxation lets riders lie on four posts' cells side by side and proves nothing; blind A*
+    through the translator exhausts the site."""
+    path = tmp_path / "dead.yaml"
+    path.write_text(DEAD_ON_THE_LINE)
+    task = inchworm.load(path, ["paper", "bridge"])
+    line = ("no plan: no robot can lie at the goal pose (13, 0, 0) along x with paper+bridge from the aperture at "
+            "(0, 0, 1); nearest reachable pose along x: (13, 0, 4) (4 steps away)")
+    assert unreachable_reason(task.problem, task.specs, seconds=None) == line
+    loose = relaxed_reach(task.problem, task.actions, task.variant)
+    tight = relaxed_reach(task.problem, task.actions, task.variant, open_support=True)
+    assert tight.structure.sum() < loose.structure.sum()
+    assert _lies_along_x(loose, task.variant, (13, 0, 0)) and not _lies_along_x(tight, task.variant, (13, 0, 0))
+    with pytest.raises(NoPlanError) as exhausted:
+        plan_task(task, PlanOptions(planner="fd", search="astar-blind", via="pddl", time_limit=240))
+    assert exhausted.value.proof
+
+
+def _lies_along_x(reach, variant, origin: tuple[int, int, int]) -> bool:
+    """Whether the whole grid's fixpoint ``reach`` puts a robot at ``origin`` along x."""
+    poses = canonical_poses(reach, variant)
+    return bool(((poses[:, :3] == origin).all(axis=1) & (poses[:, 3] == 0)).any())

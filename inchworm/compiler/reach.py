@@ -143,8 +143,8 @@ def _box_watch(space: Space, size: np.ndarray, low: np.ndarray, high: np.ndarray
 
 
 def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
-                stop: BoxStop | None = None, max_actions: int | None = None, budget: Budget | None = None
-                ) -> tuple[Reach | None, np.ndarray]:
+                stop: BoxStop | None = None, max_actions: int | None = None, budget: Budget | None = None,
+                open_support: bool = False) -> tuple[Reach | None, np.ndarray]:
     """``relaxed_reach`` in a box that gives the same fixpoint as the whole grid; and the box's low corner.
 
     The box starts around the apertures and the structure; when a fact comes within two action
@@ -153,7 +153,7 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
     low, entered)`` may end the exploration early; its masks are over the box's padded ``space``, whose
     cell (0, 0, 0) is the grid's ``low``. None instead of a Reach when a box would hold more than
     ``max_actions`` candidate ground actions (lifted actions x cells): the memory it would take.
-    ``budget``: relaxed_reach's.
+    ``budget``, ``open_support``: relaxed_reach's.
     """
     layouts = layouts_of(actions, variant)
     margin = 2 * _reach_per_axis(layouts) + ROBOT_LENGTH
@@ -170,7 +170,7 @@ def boxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Va
         boxed = problem if (low == 0).all() and (high == size - 1).all() else crop(problem, low, high)
         touched: list[bool] = []
         ask = _box_watch(space_of(boxed, layouts, variant), size, low, high, margin, stop, touched)
-        reach = relaxed_reach(boxed, actions, variant, ask, budget)
+        reach = relaxed_reach(boxed, actions, variant, ask, budget, open_support)
         if not touched:
             return reach, low
         first, last = _fact_bounds(reach)
@@ -387,14 +387,15 @@ PRECHECK_ACTIONS = 60_000_000  # candidate ground actions in a box at most: abou
 
 
 def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_left: float | None = None,
-                       seconds: float | None = PRECHECK_SECONDS) -> str | None:
+                       seconds: float | None = PRECHECK_SECONDS, open_support: bool = True) -> str | None:
     """``no plan: ...`` when failed robots block the goal (``Problem.failed_goal``), or when the relaxation proves
     some goal part never holds; None when it may hold.
 
     The exploration stops as soon as every goal part holds, after ``seconds`` of CPU time
     (``None``: no limit), after a tenth of the wall-clock ``time_left``, and before a box of
     more than PRECHECK_ACTIONS candidate actions (with ``seconds``); then it returns None:
-    nothing proven. Sound: docs/assembly.md, "Why an unreachable goal has no plan".
+    nothing proven. ``open_support``: relaxed_reach's (False: the looser fixpoint that prunes the FDR). Sound:
+    docs/assembly.md, "Why an unreachable goal has no plan".
     """
     failed = problem.failed_goal()
     if failed is not None:
@@ -420,7 +421,7 @@ def unreachable_reason(problem: Problem, specs: tuple[ActionSpec, ...], time_lef
 
     actions = lifted_actions(specs, PRECHECK)
     reach, low = boxed_reach(problem, actions, PRECHECK, stop, None if seconds is None else PRECHECK_ACTIONS,
-                             budget)
+                             budget, open_support)
     if reach is None or not reach.complete:
         return None
     found = _reach_map(problem, reach, low, PRECHECK)

@@ -33,6 +33,7 @@ from inchworm.model.grounding import WorldMasks, fit_grid, ground_origins, windo
 from inchworm.model.problem import Problem
 
 ORIGIN: Cell = (0, 0, 0)
+DIRECTIONS: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
 
 @dataclass(frozen=True)
@@ -224,13 +225,17 @@ class _Program:
     after_pose: np.ndarray  # (layouts, 2): cell delta and angle of its final at_robot
     structure: np.ndarray  # per layout: the mover becomes structure
     draws: np.ndarray  # per layout: a robot enters from outside
+    after_open: np.ndarray  # (layouts, directions, 4) bool: the final cell's neighbour that way is not the mover's
 
     @staticmethod
-    def of(problem: Problem, layouts: tuple[Layout, ...], space: Space, fixed: np.ndarray) -> _Program:
+    def of(problem: Problem, layouts: tuple[Layout, ...], space: Space, fixed: np.ndarray,
+           open_support: bool = False) -> _Program:
         masks = WorldMasks.of(problem, space.pad)
         fits: dict[int, np.ndarray] = {}
         fit = np.zeros((len(layouts), space.cells), dtype=bool)
         needs: dict[str, list[int]] = {"transit": [], "support": [], "connector": [], "empty": []}
+        needs.update({_open(d): [] for d in range(len(DIRECTIONS))})
+        totals = []
         pose_needs: list[list[int]] = [[] for _ in range(space.angles)]
         for i, layout in enumerate(layouts):
             key = id(layout.action.schema)
@@ -245,20 +250,21 @@ class _Program:
             if layout.draws and problem.robots == 0:
                 fit[i] = False
             base = i * space.cells
-            for kind, cells in (("transit", layout.mover), ("support", layout.supported),
-                                ("connector", layout.occupied), ("empty", layout.enter + layout.free)):
+            supports = _support_needs(layout, open_support)
+            for kind, cells in (("transit", layout.mover), ("connector", layout.occupied),
+                                ("empty", layout.enter + layout.free), *supports):
                 needs[kind].extend(base - space.delta(c) for c in cells)
             if layout.before is not None:
                 pose_needs[layout.before[1]].append(base - space.delta(layout.before[0]))
-        totals = np.array([len(lay.mover) + len(lay.supported) + len(lay.occupied) + (lay.before is not None)
-                           for lay in layouts], dtype=np.int16)
+            totals.append(len(layout.mover) + sum(len(cells) for _, cells in supports) + len(layout.occupied)
+                          + (layout.before is not None))
         array = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
         return _Program(
             space=space,
             fit=fit.ravel(),
             needs={k: array(v) for k, v in needs.items()},
             pose_needs=tuple(array(v) for v in pose_needs),
-            totals=totals,
+            totals=np.array(totals, dtype=np.int16),
             after=array([[space.delta(c) for c in lay.action.schema.after] for lay in layouts]).reshape(-1, 4),
             leave=array([[space.delta(c) for c in lay.leave] + [0] * (4 - len(lay.leave)) for lay in layouts]
                         ).reshape(-1, 4),
@@ -266,7 +272,30 @@ class _Program:
             after_pose=array([[space.delta(lay.after[0]), lay.after[1]] for lay in layouts]).reshape(-1, 2),
             structure=np.array([lay.structure for lay in layouts], dtype=bool),
             draws=np.array([lay.draws for lay in layouts], dtype=bool),
+            after_open=np.array([[[tuple(np.add(c, d)) not in lay.action.schema.after for c in lay.action.schema.after]
+                                  for d in DIRECTIONS] for lay in layouts], dtype=bool).reshape(-1, len(DIRECTIONS), 4),
         )
+
+
+def _open(direction: int) -> str:
+    return f"open{direction}"
+
+
+def _support_needs(layout: Layout, open_support: bool) -> list[tuple[str, tuple[Cell, ...]]]:
+    """The layout's supported cells as needs. With ``open_support``, a supported cell next to a cell the mover holds,
+    enters or sweeps needs, for each such neighbour, structure that does not go on into it (``open`` toward it):
+    a robot can stand on a post's top, never on its side cells' continuation, the post itself."""
+    if not open_support:
+        return [("support", layout.supported)]
+    near = set(layout.mover) | set(layout.action.schema.after) | set(layout.free)
+    plain, opened = [], {d: [] for d in range(len(DIRECTIONS))}
+    for cell in layout.supported:
+        ways = [d for d, step in enumerate(DIRECTIONS) if tuple(np.add(cell, step)) in near]
+        if not ways:
+            plain.append(cell)
+        for d in ways:
+            opened[d].append(cell)
+    return [("support", tuple(plain))] + [(_open(d), tuple(cells)) for d, cells in opened.items() if cells]
 
 
 def _distinct(values: np.ndarray, scratch: np.ndarray) -> np.ndarray:
@@ -311,13 +340,14 @@ class Budget:
 
 
 def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant,
-                  stop: Stop | None = None, budget: Budget | None = None) -> Reach:
+                  stop: Stop | None = None, budget: Budget | None = None, open_support: bool = False) -> Reach:
     """The fixpoint; ``stop`` is asked after every layer and may end the exploration early (``complete`` False);
-    with a ``budget``, the fixpoint of at most its placements in a chain."""
+    with a ``budget``, the fixpoint of at most its placements in a chain; with ``open_support``, a robot stands
+    only on structure that does not go on into its cells (``_support_needs``), a tighter fixpoint."""
     layouts = layouts_of(actions, variant)
     space = space_of(problem, layouts, variant)
     fixed = _fixed(problem, space)
-    program = _Program.of(problem, layouts, space, fixed)
+    program = _Program.of(problem, layouts, space, fixed, open_support)
     cells = space.cells
     missing = np.repeat(program.totals, cells)
     start_cells, start_poses = site_start(problem, space, variant)
@@ -329,13 +359,14 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     vacated = np.zeros(cells, dtype=bool)
     transit = start.copy()
     support = fixed.copy()
+    opened = [fixed.copy() for _ in DIRECTIONS]  # a rail or placed structure: the fit keeps movers off its cells
     connector = fixed | start
     poses = np.zeros(space.poses, dtype=bool)
     poses[start_poses] = True
     scratch = np.zeros(max(len(missing), space.poses), dtype=np.int32)
     begin = np.flatnonzero(fixed)
     newly = {"transit": start_cells, "support": begin, "connector": np.concatenate([begin, start_cells]),
-             "empty": np.zeros(0, np.int64)}
+             "empty": np.zeros(0, np.int64), **{_open(d): begin for d in range(len(DIRECTIONS))}}
     new_poses = np.unique(start_poses)
     ready = np.flatnonzero(program.fit & (missing == 0))
     now = ready[:0]
@@ -369,10 +400,14 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
             new_e = _first(vacated, left[start[left]], scratch)
         newly = {"transit": new_t, "support": new_s,
                  "connector": _first(connector, np.concatenate([new_t, new_s]), scratch), "empty": new_e}
+        placed, placed_layout = final[becomes], layout[becomes]
+        for d, seen in enumerate(opened):
+            newly[_open(d)] = _first(seen, placed[program.after_open[placed_layout, d]], scratch)
+        new_o = sum(len(newly[_open(d)]) for d in range(len(DIRECTIONS)))
         pose = (origin + program.after_pose[layout, 0]) * space.angles + program.after_pose[layout, 1]
         new_poses = _first(poses, pose, scratch)
         now = ready = now[:0]
-        if not (len(new_t) or len(new_s) or len(new_poses) or len(new_e)):
+        if not (len(new_t) or len(new_s) or len(new_poses) or len(new_e) or new_o):
             held = np.concatenate(waiting) if waiting else now
             if budget is None or not len(held) or stages >= budget.placements(entered):
                 break
