@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import textwrap
+import time
 
 import pytest
 from unified_planning.engines.results import ValidationResultStatus
@@ -172,3 +173,37 @@ def test_the_readme_commands_state_repair_and_view(cli, tmp_path):
     page = cli("view", "fixed", "--html", "repair.html", "--no-serve", cwd=tmp_path)
     assert page.returncode == ExitCode.OK, page.stderr
     assert (tmp_path / "repair.html").stat().st_size > 100_000
+
+
+# A placement that failed at the end of the floor line, 25 cells from the cube: nothing rides past the dead robot.
+DEAD_BEFORE_THE_CUBE = """
+grid: [40, 40, 40]
+robots: 59
+apertures:
+  - {at: [0, 0, 1], axis: x}
+structure:
+  - {name: r1, at: [4, 0, 0], axis: x}
+  - {name: r2, at: [8, 0, 0], axis: x}
+failed:
+  - {name: r3, at: [8, 0, 1], axis: x}
+goal:
+  robots:
+""" + "".join(f"    - {{at: {list(at)}, axis: {axis}}}\n" for at, axis in (
+    ((29, 0, 0), "x"), ((33, 0, 0), "y"), ((30, 4, 0), "x"), ((29, 1, 0), "y"), ((29, 0, 1), "z"), ((33, 0, 1), "z"),
+    ((33, 4, 1), "z"), ((29, 4, 1), "z"), ((29, 0, 5), "x"), ((33, 0, 5), "y"), ((30, 4, 5), "x"), ((29, 1, 5), "y")))
+
+
+def test_the_proof_beside_the_planner_takes_the_time_left_not_the_pre_checks_share(tmp_path):
+    """The relaxation needs seconds of CPU time to prove this GS 40 site; a pre-check may take a tenth of the
+    time left, which proves nothing here, while repair's proof, racing the planner, may take all of it."""
+    from inchworm.planner import PlanOptions, proof_reason, start_proof
+
+    path = tmp_path / "dead.yaml"
+    path.write_text(DEAD_BEFORE_THE_CUBE)
+    task = inchworm.load(path, ["paper", "bridge"])
+    options = PlanOptions(time_limit=5.0, started=time.monotonic())
+    assert proof_reason(start_proof(task, options)) is None
+    options = PlanOptions(time_limit=60.0, started=time.monotonic())
+    assert proof_reason(start_proof(task, options, beside=True)) == (
+        "no plan: no robot can lie at the goal pose (29, 0, 0) along x (and 3 more goal parts) with paper+bridge "
+        "from the aperture at (0, 0, 1); nearest reachable pose along x: (29, 0, 3) (3 steps away)")

@@ -73,10 +73,16 @@ def refuse_unreachable(task: CompiledTask, options: PlanOptions) -> None:
         raise NoPlanError(reason)
 
 
-def start_proof(task: CompiledTask, options: PlanOptions) -> Child:
-    """The relaxation's proof that a goal part never holds, started in a forked child; ``proof_reason`` reads it."""
-    from inchworm.compiler.reach import unreachable_reason
+def start_proof(task: CompiledTask, options: PlanOptions, beside: bool = False) -> Child:
+    """The relaxation's proof that a goal part never holds, started in a forked child; ``proof_reason`` reads it.
+    ``beside`` a planner, it delays no plan, so it may take the CPU time left (``BESIDE_SECONDS`` without a limit)
+    rather than the pre-check's share of it."""
+    from inchworm.compiler.reach import BESIDE_SECONDS, unreachable_reason
 
+    if beside:
+        left = options.remaining()
+        seconds = BESIDE_SECONDS if left is None else max(left, 0.0)
+        return children.start(lambda: unreachable_reason(task.problem, task.specs, None, seconds))
     return children.start(lambda: unreachable_reason(task.problem, task.specs, options.remaining()))
 
 

@@ -364,7 +364,7 @@ def repair(task: CompiledTask, steps: Sequence[Step], at: int, faults: Faults, o
     if conflict is not None:
         raise NoPlanError(f"no repair: after the faults, {conflict}")
     at_site = replace(task, problem=site)
-    proof = start_proof(at_site, options)
+    proof = start_proof(at_site, options, beside=True)
     try:
         kept = keep_steps(task, steps, at, site)
 
