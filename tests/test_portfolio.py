@@ -122,14 +122,15 @@ def test_the_time_limit_stops_both_and_leaves_no_process(tmp_path, no_process_le
 
 @pytest.mark.fd
 def test_a_proof_of_no_plan_answers_no_plan(write_file, no_process_left):
-    # Three robots cannot reach a point two cells beside the aperture in a room this low, though the
-    # relaxation that plan runs first (docs/assembly.md), robot count included, lets it through: the
-    # planners must prove it (a random room of tests/test_reach.py's generator, seed 99).
+    # One robot cannot reach a point three cells beside the aperture's rail, though the relaxation that
+    # plan runs first (docs/assembly.md), robot count and open supports included, lets it through: the
+    # planners must prove it (a random room of tests/test_reach.py's generator, seed 5; seed 99's room,
+    # used until open supports came, is now proven by the relaxation).
     task = inchworm.load(write_file("corner.yaml", """
-        grid: [6, 5, 4]
-        robots: 3
-        apertures: [{at: [3, 0, 1], axis: y}]
-        goal: {reach: [1, 1, 1]}
+        grid: [5, 6, 5]
+        robots: 1
+        apertures: [{at: [0, 1, 1], axis: x}]
+        goal: {reach: [3, 4, 1]}
     """), ["paper"])
     assert unreachable_reason(task.problem, task.specs, seconds=None) is None
     with pytest.raises(NoPlanError, match=r"exhausted .*\(Fast Downward, under auto\)") as raised:

@@ -106,9 +106,9 @@ def test_the_box_gives_the_whole_grids_fixpoint(name):
     for packs in PACKS:
         task = inchworm.load(EXAMPLES / f"{name}.yaml", packs)
         boxed, _ = boxed_reach(task.problem, task.actions, task.variant)
-        whole = relaxed_reach(task.problem, task.actions, task.variant)
+        whole = relaxed_reach(task.problem, task.actions, task.variant, open_support=True)
         assert boxed.complete and whole.complete
-        found = reach_map(task.problem, task.actions, task.variant)
+        found = reach_map(task.problem, task.actions, task.variant)  # open supports, as the pre-check
         assert np.array_equal(found.transit, _grid(whole, whole.transit))
         assert np.array_equal(found.structure & ~_grid(whole, whole.fixed), _grid(whole, whole.structure))
         assert found.count > 0
@@ -179,10 +179,10 @@ def test_plan_refuses_an_unreachable_goal_in_one_line_with_exit_1(tmp_path):
 
 def test_stats_and_the_api_count_the_same_points():
     task = inchworm.load(EXAMPLES / "bridge.yaml", ["paper", "bridge"])
-    assert task.reach_map().count == 354
+    assert task.reach_map().count == 342
     done = run_cli("stats", EXAMPLES / "bridge.yaml", "--actions", "paper", "bridge", "--json")
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout)["reachable_points"] == 354
+    assert json.loads(done.stdout)["reachable_points"] == 342
 
 
 @pytest.mark.slow
@@ -192,7 +192,7 @@ def test_reach_prints_the_counts_and_what_bridge_adds():
     base, both = done.stdout.splitlines()
     assert base.startswith("paper: 76 reachable points of 455; goal unreachable: no connector can reach any point "
                            "next to (11, 4, 0) with paper from the aperture at (0, 0, 1)")
-    assert both == "paper+bridge: 354 reachable points, 278 added by bridge; goal reachable " \
+    assert both == "paper+bridge: 342 reachable points, 266 added by bridge; goal reachable " \
                    "(the relaxation does not rule it out)"
 
 
@@ -227,7 +227,7 @@ def test_the_page_draws_the_points_and_the_legend_in_both_colours(tmp_path):
     assert shots["paper"][reach] > 3000 and shots["paper"][added] < 50, shots
     assert shots["compare"][reach] > 2000 and shots["compare"][added] > 3 * shots["compare"][reach], shots
     assert "paper: 76 points · goal unreachable" in titles["paper"]
-    assert "paper+bridge: 354 points (+278 by bridge) · goal reachable" in titles["compare"]
+    assert "paper+bridge: 342 points (+266 by bridge) · goal reachable" in titles["compare"]
 
 
 @pytest.mark.slow
@@ -402,7 +402,7 @@ def test_the_box_gives_the_whole_grids_fixpoint_on_a_site(tmp_path):
     task = _site(tmp_path, text)
     boxed, _ = boxed_reach(task.problem, task.actions, task.variant)
     assert boxed.space.size[2] < task.problem.size[2]
-    whole = relaxed_reach(task.problem, task.actions, task.variant)
+    whole = relaxed_reach(task.problem, task.actions, task.variant, open_support=True)
     found = reach_map(task.problem, task.actions, task.variant)
     assert np.array_equal(found.transit, _grid(whole, whole.transit))
     assert np.array_equal(found.structure & ~_grid(whole, whole.fixed), _grid(whole, whole.structure))

@@ -221,8 +221,9 @@ def _reach_map(problem: Problem, reach: Reach, low: np.ndarray, variant: Variant
 
 
 def reach_map(problem: Problem, actions: tuple[LiftedAction, ...], variant: Variant) -> ReachMap:
-    """What some build from the apertures could ever touch with these actions (unlimited robots)."""
-    reach, low = boxed_reach(problem, actions, variant)
+    """What some build from the apertures could ever touch with these actions (unlimited robots): the pre-check's
+    fixpoint, open supports included, so the map never shows a goal part that ``plan`` proves unreachable."""
+    reach, low = boxed_reach(problem, actions, variant, open_support=True)
     assert reach is not None
     return _reach_map(problem, reach, low, variant)
 
