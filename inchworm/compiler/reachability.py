@@ -234,7 +234,8 @@ class _Program:
         fits: dict[int, np.ndarray] = {}
         fit = np.zeros((len(layouts), space.cells), dtype=bool)
         needs: dict[str, list[int]] = {"transit": [], "support": [], "connector": [], "empty": []}
-        needs.update({_open(d): [] for d in range(len(DIRECTIONS))})
+        if open_support:
+            needs.update({_open(d): [] for d in range(len(DIRECTIONS))})
         totals = []
         pose_needs: list[list[int]] = [[] for _ in range(space.angles)]
         for i, layout in enumerate(layouts):
@@ -284,7 +285,7 @@ def _open(direction: int) -> str:
 def _support_needs(layout: Layout, open_support: bool) -> list[tuple[str, tuple[Cell, ...]]]:
     """The layout's supported cells as needs. With ``open_support``, a supported cell next to a cell the mover holds,
     enters or sweeps needs, for each such neighbour, structure that does not go on into it (``open`` toward it):
-    a robot can stand on a post's top, never on its side cells' continuation, the post itself."""
+    a rider may lie on a post's top cell, never on a cell whose post rises through the rider's own cell."""
     if not open_support:
         return [("support", layout.supported)]
     near = set(layout.mover) | set(layout.action.schema.after) | set(layout.free)
@@ -359,14 +360,15 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     vacated = np.zeros(cells, dtype=bool)
     transit = start.copy()
     support = fixed.copy()
-    opened = [fixed.copy() for _ in DIRECTIONS]  # a rail or placed structure: the fit keeps movers off its cells
+    # open toward each direction: rails and placed structure every way (the fit keeps movers off their cells)
+    opened = [fixed.copy() for _ in DIRECTIONS] if open_support else []
     connector = fixed | start
     poses = np.zeros(space.poses, dtype=bool)
     poses[start_poses] = True
     scratch = np.zeros(max(len(missing), space.poses), dtype=np.int32)
     begin = np.flatnonzero(fixed)
     newly = {"transit": start_cells, "support": begin, "connector": np.concatenate([begin, start_cells]),
-             "empty": np.zeros(0, np.int64), **{_open(d): begin for d in range(len(DIRECTIONS))}}
+             "empty": np.zeros(0, np.int64), **{_open(d): begin for d in range(len(opened))}}
     new_poses = np.unique(start_poses)
     ready = np.flatnonzero(program.fit & (missing == 0))
     now = ready[:0]
@@ -403,7 +405,7 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
         placed, placed_layout = final[becomes], layout[becomes]
         for d, seen in enumerate(opened):
             newly[_open(d)] = _first(seen, placed[program.after_open[placed_layout, d]], scratch)
-        new_o = sum(len(newly[_open(d)]) for d in range(len(DIRECTIONS)))
+        new_o = sum(len(newly[_open(d)]) for d in range(len(opened)))
         pose = (origin + program.after_pose[layout, 0]) * space.angles + program.after_pose[layout, 1]
         new_poses = _first(poses, pose, scratch)
         now = ready = now[:0]
