@@ -382,7 +382,7 @@ def missing_parts(problem: Problem, found: ReachMap) -> list[Part]:
     return [part for part in goal_parts(problem) if not part.holds(found)]
 
 
-PRECHECK_SECONDS = 3.0  # of CPU time at most (a loaded machine must not lose the answer), and
+PRECHECK_SECONDS = 5.0  # of CPU time at most (a loaded machine must not lose the answer), and
 PRECHECK_SHARE = 0.1  # at most this share of the wall-clock time left
 PRECHECK_ACTIONS = 60_000_000  # candidate ground actions in a box at most: about 500 MB
 BESIDE_SECONDS = 30.0  # of CPU time for a proof beside a planner (repair's race) when there is no time limit
