@@ -28,12 +28,11 @@ from functools import cached_property
 import numpy as np
 
 from inchworm.compiler.variants import LiftedAction, Variant, angle_names, robot_rep
-from inchworm.model.geometry import Cell
+from inchworm.model.geometry import FACE_STEPS, Cell, add
 from inchworm.model.grounding import WorldMasks, fit_grid, ground_origins, window
 from inchworm.model.problem import Problem
 
 ORIGIN: Cell = (0, 0, 0)
-DIRECTIONS: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
 
 @dataclass(frozen=True)
@@ -235,7 +234,7 @@ class _Program:
         fit = np.zeros((len(layouts), space.cells), dtype=bool)
         needs: dict[str, list[int]] = {"transit": [], "support": [], "connector": [], "empty": []}
         if open_support:
-            needs.update({_open(d): [] for d in range(len(DIRECTIONS))})
+            needs.update({_open(d): [] for d in range(len(FACE_STEPS))})
         totals = []
         pose_needs: list[list[int]] = [[] for _ in range(space.angles)]
         for i, layout in enumerate(layouts):
@@ -273,8 +272,8 @@ class _Program:
             after_pose=array([[space.delta(lay.after[0]), lay.after[1]] for lay in layouts]).reshape(-1, 2),
             structure=np.array([lay.structure for lay in layouts], dtype=bool),
             draws=np.array([lay.draws for lay in layouts], dtype=bool),
-            after_open=np.array([[[tuple(np.add(c, d)) not in lay.action.schema.after for c in lay.action.schema.after]
-                                  for d in DIRECTIONS] for lay in layouts], dtype=bool).reshape(-1, len(DIRECTIONS), 4),
+            after_open=np.array([[[add(c, d) not in lay.action.schema.after for c in lay.action.schema.after]
+                                  for d in FACE_STEPS] for lay in layouts], dtype=bool).reshape(-1, len(FACE_STEPS), 4),
         )
 
 
@@ -288,10 +287,10 @@ def _support_needs(layout: Layout, open_support: bool) -> list[tuple[str, tuple[
     a rider may lie on a post's top cell, never on a cell whose post rises through the rider's own cell."""
     if not open_support:
         return [("support", layout.supported)]
-    near = set(layout.mover) | set(layout.action.schema.after) | set(layout.free)
-    plain, opened = [], {d: [] for d in range(len(DIRECTIONS))}
+    near = set(layout.mover + layout.enter + layout.free)
+    plain, opened = [], {d: [] for d in range(len(FACE_STEPS))}
     for cell in layout.supported:
-        ways = [d for d, step in enumerate(DIRECTIONS) if tuple(np.add(cell, step)) in near]
+        ways = [d for d, step in enumerate(FACE_STEPS) if add(cell, step) in near]
         if not ways:
             plain.append(cell)
         for d in ways:
@@ -361,7 +360,7 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     transit = start.copy()
     support = fixed.copy()
     # open toward each direction: rails and placed structure every way (the fit keeps movers off their cells)
-    opened = [fixed.copy() for _ in DIRECTIONS] if open_support else []
+    opened = [fixed.copy() for _ in FACE_STEPS] if open_support else []
     connector = fixed | start
     poses = np.zeros(space.poses, dtype=bool)
     poses[start_poses] = True

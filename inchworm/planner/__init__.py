@@ -77,13 +77,14 @@ def start_proof(task: CompiledTask, options: PlanOptions, beside: bool = False) 
     """The relaxation's proof that a goal part never holds, started in a forked child; ``proof_reason`` reads it.
     ``beside`` a planner, it delays no plan, so it may take the CPU time left (``BESIDE_SECONDS`` without a limit)
     rather than the pre-check's share of it."""
-    from inchworm.compiler.reach import BESIDE_SECONDS, unreachable_reason
+    from inchworm.compiler.reach import BESIDE_SECONDS, PRECHECK_SECONDS, unreachable_reason
 
+    left = options.remaining()
     if beside:
-        left = options.remaining()
-        seconds = BESIDE_SECONDS if left is None else max(left, 0.0)
-        return children.start(lambda: unreachable_reason(task.problem, task.specs, None, seconds))
-    return children.start(lambda: unreachable_reason(task.problem, task.specs, options.remaining()))
+        time_left, seconds = None, BESIDE_SECONDS if left is None else max(left, 0.0)
+    else:
+        time_left, seconds = left, PRECHECK_SECONDS
+    return children.start(lambda: unreachable_reason(task.problem, task.specs, time_left, seconds))
 
 
 def proof_reason(child: Child) -> str | None:
