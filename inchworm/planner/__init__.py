@@ -77,7 +77,11 @@ def start_proof(task: CompiledTask, options: PlanOptions, beside: bool = False) 
     """The relaxation's proof that a goal part never holds, started in a forked child; ``proof_reason`` reads it.
     ``beside`` a planner, it delays no plan, so it may take the CPU time left (``BESIDE_SECONDS`` without a limit)
     rather than the pre-check's share of it."""
-    from inchworm.compiler.reach import BESIDE_SECONDS, PRECHECK_SECONDS, unreachable_reason
+    from inchworm.compiler.reach import (
+        BESIDE_SECONDS,
+        PRECHECK_SECONDS,
+        unreachable_reason,
+    )
 
     left = options.remaining()
     if beside:
