@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from PIL import Image
 
 from conftest import EXAMPLES, run_cli
@@ -20,6 +21,7 @@ from inchworm.compiler.reach import (
     boxed_reach,
     canonical_poses,
     crop,
+    first_reach_poses,
     missing_parts,
     reach_map,
     unreachable_reason,
@@ -455,3 +457,35 @@ def _lies_along_x(reach, variant, origin: tuple[int, int, int]) -> bool:
     """Whether the whole grid's fixpoint ``reach`` puts a robot at ``origin`` along x."""
     poses = canonical_poses(reach, variant)
     return bool(((poses[:, :3] == origin).all(axis=1) & (poses[:, 3] == 0)).any())
+
+
+EIGHT_HIGH = {"grid": [30, 30, 30], "robots": 30, "apertures": [{"at": [0, 0, 1], "axis": "x"}],
+              "obstacles": [{"box": {"min": [15, 0, 0], "max": [17, 29, 7]}}], "goal": {"reach": [18, 7, 3]}}
+
+
+def _swapped(problem: dict) -> dict:
+    """The same problem with x and y swapped."""
+    swap = lambda c: [c[1], c[0], c[2]]  # noqa: E731
+    box = problem["obstacles"][0]["box"]
+    return dict(problem, apertures=[{"at": swap(a["at"]), "axis": "y"} for a in problem["apertures"]],
+                obstacles=[{"box": {"min": swap(box["min"]), "max": swap(box["max"])}}],
+                goal={"reach": swap(problem["goal"]["reach"])})
+
+
+@pytest.mark.parametrize("swap", [False, True])
+def test_the_first_reach_pose_is_the_post_hung_from_a_beam_over_the_wall(swap, tmp_path):
+    """Over a wall 8 high the relaxation first puts a robot next to the far face's target by a post hung from a
+    line at z = 8; every pose it names holds a point next to the target, clear of the wall; copies agree."""
+    problem = _swapped(EIGHT_HIGH) if swap else EIGHT_HIGH
+    path = tmp_path / "eight.yaml"
+    path.write_text(yaml.safe_dump(problem))
+    task = inchworm.load(path, ("paper", "bridge"))
+    poses = first_reach_poses(task.problem, task.specs)
+    assert poses[0] == Pose((7, 18, 4) if swap else (18, 7, 4), 2)
+    near = set(task.problem.reach_cells())
+    assert all(near & set(p.cells()) and not any(task.problem.forbidden(c) for c in p.cells()) for p in poses)
+
+
+def test_no_reach_pose_without_a_reach_target():
+    task = inchworm.load(EXAMPLES / "cube.yaml", ("paper", "bridge"))
+    assert first_reach_poses(task.problem, task.specs) == []

@@ -30,7 +30,7 @@ from inchworm.compiler.variants import (
     DIRECTED_ANGLES, VARIANTS, LiftedAction, Variant, angle_names, lifted_actions, pose_reps,
 )
 from inchworm.dsl.spec import ActionSpec
-from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, robots_to_hold
+from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of, robots_to_hold
 from inchworm.model.problem import Aperture, Goal, Problem, SiteRobot
 
 PRECHECK = VARIANTS["caco"]  # every variant reaches the same configurations; caco has the fewest actions
@@ -456,3 +456,54 @@ def goal_left(problem: Problem) -> GoalLeft:
         return GoalLeft(len(poses), f"{len(poses)} goal pose{'s' * (len(poses) != 1)} "
                                     f"{'are' if len(poses) != 1 else 'is'} not held by the structure")
     return GoalLeft(by_cells, f"{len(cells)} goal cells are not held by the structure, {by_cells} robots' worth")
+
+
+REACH_LAYERS = 2  # layers explored past the first that places a robot next to the reach target
+REACH_POSES = 8  # poses returned at most
+
+
+def first_reach_poses(problem: Problem, specs: tuple[ActionSpec, ...], seconds: float | None = PRECHECK_SECONDS
+                      ) -> list[Pose]:
+    """The poses next to the reach target where the relaxation first places a robot, in the layer order of its
+    fixpoint (fewest steps first; up to REACH_POSES, from REACH_LAYERS layers); empty without a reach goal, or when
+    none is placed within ``seconds`` of CPU time. A guide for the planner: none need be buildable."""
+    targets = problem.reach_cells()
+    if not targets:
+        return []
+    cpu_deadline = None if seconds is None else time.process_time() + seconds
+    since: list[int] = []
+
+    def stop(transit, support, poses, space, low, entered) -> bool:
+        if cpu_deadline is not None and time.process_time() > cpu_deadline:
+            return True
+        if since:
+            since[0] += 1
+        else:
+            cells = _flat(space, low, targets)
+            if support[cells[cells >= 0]].any():
+                since.append(0)
+        return bool(since) and since[0] >= REACH_LAYERS
+
+    actions = lifted_actions(specs, PRECHECK)
+    reach, low = boxed_reach(problem, actions, PRECHECK, stop, PRECHECK_ACTIONS, open_support=True)
+    if reach is None or not reach.fired:
+        return []
+    return _placed_on(reach, low, targets)[:REACH_POSES]
+
+
+def _placed_on(reach: Reach, low: np.ndarray, cells: tuple[Cell, ...]) -> list[Pose]:
+    """The poses of the placements ``reach`` fired that hold one of ``cells``, in the order they first fired."""
+    space = reach.space
+    wanted = np.zeros(space.cells, dtype=bool)
+    flat = _flat(space, low, cells)
+    wanted[flat[flat >= 0]] = True
+    after = np.array([[space.delta(c) for c in layout.action.schema.after] for layout in reach.layouts],
+                     dtype=np.int64).reshape(-1, ROBOT_LENGTH)
+    structure = np.array([layout.structure for layout in reach.layouts], dtype=bool)
+    found: dict[Pose, None] = {}
+    for fired in reach.fired:
+        layout, origin = np.divmod(fired, space.cells)
+        final = origin[structure[layout], None] + after[layout[structure[layout]]]
+        for row in final[wanted[final].any(axis=1)]:
+            found.setdefault(pose_of([tuple(int(v) for v in c) for c in space.coords(row) + low]))
+    return list(found)

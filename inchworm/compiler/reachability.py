@@ -145,6 +145,8 @@ class Reach:
     start_poses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # per transit robot: its pose
     held_back: bool = False  # with a budget: placements were ready when the robots to place ran out
     entered: bool = False  # some robot from outside may enter
+    fired: tuple[np.ndarray, ...] = ()  # per layer: the actions (layout * cells + origin) first ready in it
+    open_support: bool = False
 
     @cached_property
     def held(self) -> np.ndarray:
@@ -426,4 +428,5 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     origins = tuple(origin[bounds[i]:bounds[i + 1]] for i in range(len(layouts)))
     held_back = any(len(w) for w in waiting)
     return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete,
-                 start if site else None, vacated if site else None, start_poses, held_back, entered)
+                 start if site else None, vacated if site else None, start_poses, held_back, entered,
+                 tuple(fired), open_support)

@@ -10,9 +10,11 @@ that the parallel schedule is short. See docs/assembly.md.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from inchworm.compiler.naming import name_steps
+from inchworm.compiler.reach import PRECHECK_SECONDS, first_reach_poses
 from inchworm.errors import LimitError, NoPlanError
 from inchworm.model.grounding import build_schemas, canonical_schemas
 from inchworm.model.problem import Problem
@@ -33,9 +35,12 @@ GUIDED_SECONDS = 60.0  # the time left that the shares are of, without a time li
 GIVEN_FIRST_SHARE = 0.15  # of the time left, for the goal's cells as given before a cover is tried
 COVER_SHARE = 0.1  # of the time left, for finding the cover
 COVER_SECONDS = 10.0  # the same without a time limit
+REACH_FIRST_SHARE = 0.25  # of the time left, for the reach target as given before a pose is tried
+REACH_TRIED = 2  # poses next to the reach target tried, each within GUIDED_SHARE of the time left
 
 if TYPE_CHECKING:
     from inchworm.compiler.task import CompiledTask
+    from inchworm.dsl.spec import ActionSpec
     from inchworm.planner.assembly.capacity import Capacity
 
 
@@ -52,8 +57,30 @@ def _search_until(problem: Problem, moves: Moves, goals: Goals, share: float, de
         return None
 
 
-def _guided_first(problem: Problem, moves: Moves, deadline: float | None, report, improve: bool,
-                  capacity: Capacity | None) -> tuple[Outcome, str]:
+def _held_reach(problem: Problem, specs: tuple[ActionSpec, ...], moves: Moves, deadline: float | None, report,
+                improve: bool, capacity: Capacity | None) -> tuple[Outcome, str]:
+    """The build order for a goal with a reach target: as given first (a quarter of the time); then held by a
+    robot at each of the first poses next to it that the relaxation places (half the time left each); then as
+    given again. Also what the plan line says of it (docs/assembly.md)."""
+    given = goals_of(problem, moves)
+    found = _search_until(problem, moves, given, REACH_FIRST_SHARE, deadline, report, improve, capacity)
+    if found is not None:
+        return found, ""
+    now = time.monotonic()
+    seconds = min(PRECHECK_SECONDS, COVER_SHARE * (COVER_SECONDS if deadline is None else max(0.0, deadline - now)))
+    poses = first_reach_poses(problem, specs, seconds)[:REACH_TRIED]
+    for pose in poses:
+        held = replace(problem, goal=replace(problem.goal, reach=None, poses=problem.goal.poses + (pose,)))
+        found = _search_until(held, moves, goals_of(held, moves), GUIDED_SHARE, deadline, report, improve, capacity)
+        if found is not None:
+            return found, f", the reach target held by a robot at {pose}"
+    tried = f"held by {len(poses)} poses in turn" if poses else "no pose next to it placed by the relaxation"
+    return (search(problem, moves, given, deadline, report, improve, capacity),
+            f", the reach target as given, again ({tried}, no plan in their share of the time)")
+
+
+def _guided_first(problem: Problem, specs: tuple[ActionSpec, ...], moves: Moves, deadline: float | None, report,
+                  improve: bool, capacity: Capacity | None) -> tuple[Outcome, str]:
     """The build order for a goal of cells: first held by the poses of an exact tiling when a scaffold chain
     reaches each (half the time); else as given, briefly, then held by a cover whose poses may stick out of the
     goal (half the time left); then as given. Also what the plan line says of it (docs/assembly.md)."""
@@ -68,9 +95,11 @@ def _guided_first(problem: Problem, moves: Moves, deadline: float | None, report
             return (search(problem, moves, goals_of(problem, moves), deadline, report, improve, capacity),
                     f", the goal's cells as given (tiled by {poses} poses, no plan in its share of the time)")
         aside = f"; tiled by {poses} poses, one of which no scaffold chain reaches"
-    given = goals_of(problem, moves)
     if not problem.goal.occupied:
-        return search(problem, moves, given, deadline, report, improve, capacity), ""
+        if problem.goal.reach is not None:
+            return _held_reach(problem, specs, moves, deadline, report, improve, capacity)
+        return search(problem, moves, goals_of(problem, moves), deadline, report, improve, capacity), ""
+    given = goals_of(problem, moves)
     found = _search_until(problem, moves, given, GIVEN_FIRST_SHARE, deadline, report, improve, capacity)
     if found is not None:
         return found, ", the goal's cells as given"
@@ -106,7 +135,7 @@ def plan_assembly(task: CompiledTask, options: PlanOptions) -> Found:
     progress.show("assembly planner", "reading the goal")
     try:
         report = (lambda detail: progress.show("assembly planner", detail)) if options.progress else None
-        outcome, tiling = _guided_first(problem, moves, deadline, report, options.improve, capacity)
+        outcome, tiling = _guided_first(problem, task.specs, moves, deadline, report, options.improve, capacity)
         actions, timing, checked = outcome.actions, "", False
         if options.pipeline:
             progress.show("assembly planner", f"pipelining {outcome.delivered} deliveries")
