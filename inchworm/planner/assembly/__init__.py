@@ -44,15 +44,18 @@ if TYPE_CHECKING:
     from inchworm.planner.assembly.capacity import Capacity
 
 
-def _search_until(problem: Problem, moves: Moves, goals: Goals, share: float, deadline: float | None, report,
-                  improve: bool, capacity: Capacity | None) -> Outcome | None:
-    """``search`` within ``share`` of the time left (of ``GUIDED_SECONDS`` without a deadline); None when it
-    finds no plan by then, exhausted or out of time."""
+def _share(share: float, deadline: float | None) -> float:
+    """The moment ``share`` of the time left has passed (of ``GUIDED_SECONDS`` without a deadline)."""
     now = time.monotonic()
     until = now + share * (GUIDED_SECONDS if deadline is None else max(0.0, deadline - now))
+    return until if deadline is None else min(until, deadline)
+
+
+def _search_until(problem: Problem, moves: Moves, goals: Goals, share: float, deadline: float | None, report,
+                  improve: bool, capacity: Capacity | None) -> Outcome | None:
+    """``search`` within ``share`` of the time left; None when it finds no plan by then, exhausted or out of time."""
     try:
-        return search(problem, moves, goals, until if deadline is None else min(until, deadline), report, improve,
-                      capacity)
+        return search(problem, moves, goals, _share(share, deadline), report, improve, capacity)
     except (LimitError, NoPlanError):
         return None
 
@@ -61,13 +64,13 @@ def _held_reach(problem: Problem, specs: tuple[ActionSpec, ...], moves: Moves, d
                 improve: bool, capacity: Capacity | None) -> tuple[Outcome, str]:
     """The build order for a goal with a reach target: as given first (a quarter of the time); then held by a
     robot at each of the first poses next to it that the relaxation places (half the time left each); then as
-    given again. Also what the plan line says of it (docs/assembly.md)."""
+    given again. Also what the plan line says of it (docs/assembly.md, "A reach target held by a pose")."""
     given = goals_of(problem, moves)
-    found = _search_until(problem, moves, given, REACH_FIRST_SHARE, deadline, report, improve, capacity)
-    if found is not None:
-        return found, ""
-    now = time.monotonic()
-    seconds = min(PRECHECK_SECONDS, COVER_SHARE * (COVER_SECONDS if deadline is None else max(0.0, deadline - now)))
+    try:  # an exhausted search (NoPlanError) has no plan for any pose either
+        return search(problem, moves, given, _share(REACH_FIRST_SHARE, deadline), report, improve, capacity), ""
+    except LimitError:
+        pass
+    seconds = min(PRECHECK_SECONDS, _share(COVER_SHARE, deadline) - time.monotonic())
     poses = first_reach_poses(problem, specs, seconds)[:REACH_TRIED]
     for pose in poses:
         held = replace(problem, goal=replace(problem.goal, reach=None, poses=problem.goal.poses + (pose,)))
