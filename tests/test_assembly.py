@@ -26,6 +26,7 @@ from inchworm.planner.assembly.transit import Moves
 from relay_task import relay
 from test_parsers import VALIDATE
 from test_planning import up_validate
+from test_reach import EIGHT_HIGH
 from unified_planning.engines.results import ValidationResultStatus
 
 PACKS = ("paper", "bridge")
@@ -240,25 +241,12 @@ def test_progress_on_a_terminal(tmp_path):
     assert "inchworm:" not in out
 
 
-EIGHT_HIGH = """\
-# a bridge over a wall 8 high at GS 30 (the benchmark's bridge-gs30-h8), the target on its far face
-grid: [30, 30, 30]
-robots: 30
-apertures:
-- {at: [0, 0, 1], axis: x}
-obstacles:
-- box: {min: [15, 0, 0], max: [17, 29, 7]}
-goal:
-  reach: [18, 7, 3]
-"""
-
-
 @pytest.mark.slow
 def test_a_reach_target_the_search_misses_is_held_by_the_pose_the_relaxation_places_first(cli, tmp_path):
     """The reach as given reaches the limit (its chain leads over the wall at z = 9, one cell too high for a hung
     post); held by the post the relaxation hangs first, from a beam at z = 8, it plans."""
     problem = tmp_path / "eight-high.yaml"
-    problem.write_text(EIGHT_HIGH)
+    problem.write_text(yaml.safe_dump(EIGHT_HIGH))
     result = cli("plan", problem, "--actions", *PACKS, "--planner", "assembly", "--time-limit", "30", "-o", tmp_path)
     assert result.returncode == ExitCode.OK, result.stdout + result.stderr
     assert "the reach target held by a robot at (18,7,4) along z" in result.stdout

@@ -459,6 +459,7 @@ def _lies_along_x(reach, variant, origin: tuple[int, int, int]) -> bool:
     return bool(((poses[:, :3] == origin).all(axis=1) & (poses[:, 3] == 0)).any())
 
 
+# a bridge over a wall 8 high at GS 30 (the benchmark's bridge-gs30-h8), the target on its far face
 EIGHT_HIGH = {"grid": [30, 30, 30], "robots": 30, "apertures": [{"at": [0, 0, 1], "axis": "x"}],
               "obstacles": [{"box": {"min": [15, 0, 0], "max": [17, 29, 7]}}], "goal": {"reach": [18, 7, 3]}}
 
