@@ -59,11 +59,13 @@ def test_only_fast_downward_solves_it(tmp_path, no_process_left):
 @pytest.mark.fd
 @pytest.mark.slow
 def test_only_the_assembly_planner_solves_it_fast(tmp_path, cli):
-    """The cube of examples/: the assembly planner in about a second, LAMA in 12 s, past the wait."""
+    """The cube of examples/: the assembly planner in about a second, LAMA in 7-16 s, mostly past the wait (on a
+    fast machine it may finish within it, with a longer plan: 75 steps against 71)."""
     result = cli("plan", EXAMPLES / "cube.yaml", "--actions", "paper", "bridge", "--time-limit", "120",
                  "-o", tmp_path / "out")
     assert result.returncode == ExitCode.OK, result.stderr
-    assert "found by the assembly planner" in result.stdout and "Fast Downward was stopped after" in result.stdout
+    assert "found by the assembly planner" in result.stdout
+    assert "Fast Downward was stopped after" in result.stdout or "Fast Downward found" in result.stdout
     assert up_validate(tmp_path / "out") == ValidationResultStatus.VALID
 
 

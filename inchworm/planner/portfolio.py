@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 NAMES = {"assembly": "the assembly planner", "fd": "Fast Downward"}
 SLICE_SECONDS = 1.0  # one core: each planner's turn
 WAIT_SHARE = 1.0  # after the first plan, the other planner gets this times the time it took...
-WAIT_MIN_SECONDS = 2.0  # ...and at least this long
+WAIT_MIN_SECONDS = 5.0  # ...and at least this long (docs/assembly.md: LAMA's shorter plans come in 4 s)
 POLL_SECONDS = 0.25  # how often the supervisor looks at turns and memory
 COLLECT_SECONDS = 1.0  # at the limit without a plan, how long planners get to report
 ANSWER_SECONDS = 1.0  # with a plan in hand, the wait for a shorter one ends this long before the limit
