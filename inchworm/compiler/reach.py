@@ -471,18 +471,18 @@ def first_reach_poses(problem: Problem, specs: tuple[ActionSpec, ...], seconds: 
     if not targets:
         return []
     cpu_deadline = None if seconds is None else time.process_time() + seconds
-    since: list[int] = []
+    since = -1  # layers since the first that placed a robot on a target cell
 
     def stop(transit, support, poses, space, low, entered) -> bool:
+        nonlocal since
         if cpu_deadline is not None and time.process_time() > cpu_deadline:
             return True
-        if since:
-            since[0] += 1
+        if since >= 0:
+            since += 1
         else:
             cells = _flat(space, low, targets)
-            if support[cells[cells >= 0]].any():
-                since.append(0)
-        return bool(since) and since[0] >= REACH_LAYERS
+            since = 0 if support[cells[cells >= 0]].any() else -1
+        return since >= REACH_LAYERS
 
     actions = lifted_actions(specs, PRECHECK)
     reach, low = boxed_reach(problem, actions, PRECHECK, stop, PRECHECK_ACTIONS, open_support=True)
@@ -497,13 +497,8 @@ def _placed_on(reach: Reach, low: np.ndarray, cells: tuple[Cell, ...]) -> list[P
     wanted = np.zeros(space.cells, dtype=bool)
     flat = _flat(space, low, cells)
     wanted[flat[flat >= 0]] = True
-    after = np.array([[space.delta(c) for c in layout.action.schema.after] for layout in reach.layouts],
-                     dtype=np.int64).reshape(-1, ROBOT_LENGTH)
-    structure = np.array([layout.structure for layout in reach.layouts], dtype=bool)
     found: dict[Pose, None] = {}
-    for fired in reach.fired:
-        layout, origin = np.divmod(fired, space.cells)
-        final = origin[structure[layout], None] + after[layout[structure[layout]]]
+    for final in reach.placed():
         for row in final[wanted[final].any(axis=1)]:
             found.setdefault(pose_of([tuple(int(v) for v in c) for c in space.coords(row) + low]))
     return list(found)

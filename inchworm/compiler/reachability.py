@@ -146,7 +146,6 @@ class Reach:
     held_back: bool = False  # with a budget: placements were ready when the robots to place ran out
     entered: bool = False  # some robot from outside may enter
     fired: tuple[np.ndarray, ...] = ()  # per layer: the actions (layout * cells + origin) first ready in it
-    open_support: bool = False
 
     @cached_property
     def held(self) -> np.ndarray:
@@ -162,6 +161,23 @@ class Reach:
 
     def count(self) -> int:
         return int(sum(len(o) for o in self.origins))
+
+    def placed(self) -> list[np.ndarray]:
+        """Per layer, the final cells (n, 4; padded flat) of the placements first ready in it."""
+        after = after_deltas(self.layouts, self.space)
+        structure = np.array([layout.structure for layout in self.layouts], dtype=bool)
+        found = []
+        for fired in self.fired:
+            layout, origin = np.divmod(fired, self.space.cells)
+            placing = structure[layout]
+            found.append(origin[placing, None] + after[layout[placing]])
+        return found
+
+
+def after_deltas(layouts: tuple[Layout, ...], space: Space) -> np.ndarray:
+    """(layouts, 4): the flat offsets from its origin of each layout's mover's final cells."""
+    return np.array([[space.delta(c) for c in layout.action.schema.after] for layout in layouts],
+                    dtype=np.int64).reshape(-1, 4)
 
 
 def _padded(grid: np.ndarray, space: Space) -> np.ndarray:
@@ -267,7 +283,7 @@ class _Program:
             needs={k: array(v) for k, v in needs.items()},
             pose_needs=tuple(array(v) for v in pose_needs),
             totals=np.array(totals, dtype=np.int16),
-            after=array([[space.delta(c) for c in lay.action.schema.after] for lay in layouts]).reshape(-1, 4),
+            after=after_deltas(layouts, space),
             leave=array([[space.delta(c) for c in lay.leave] + [0] * (4 - len(lay.leave)) for lay in layouts]
                         ).reshape(-1, 4),
             leave_used=np.array([[k < len(lay.leave) for k in range(4)] for lay in layouts], dtype=bool).reshape(-1, 4),
@@ -429,4 +445,4 @@ def relaxed_reach(problem: Problem, actions: tuple[LiftedAction, ...], variant: 
     held_back = any(len(w) for w in waiting)
     return Reach(space, layouts, origins, fixed, transit, support & ~fixed, poses, layers, complete,
                  start if site else None, vacated if site else None, start_poses, held_back, entered,
-                 tuple(fired), open_support)
+                 tuple(fired))

@@ -37,6 +37,7 @@ COVER_SHARE = 0.1  # of the time left, for finding the cover
 COVER_SECONDS = 10.0  # the same without a time limit
 REACH_FIRST_SHARE = 0.25  # of the time left, for the reach target as given before a pose is tried
 REACH_TRIED = 2  # poses next to the reach target tried, each within GUIDED_SHARE of the time left
+REACH_POSES_SHARE = 0.1  # of the time left, for the relaxation that names those poses (PRECHECK_SECONDS at most)
 
 if TYPE_CHECKING:
     from inchworm.compiler.task import CompiledTask
@@ -70,7 +71,7 @@ def _held_reach(problem: Problem, specs: tuple[ActionSpec, ...], moves: Moves, d
         return search(problem, moves, given, _share(REACH_FIRST_SHARE, deadline), report, improve, capacity), ""
     except LimitError:
         pass
-    seconds = min(PRECHECK_SECONDS, _share(COVER_SHARE, deadline) - time.monotonic())
+    seconds = min(PRECHECK_SECONDS, _share(REACH_POSES_SHARE, deadline) - time.monotonic())
     poses = first_reach_poses(problem, specs, seconds)[:REACH_TRIED]
     for pose in poses:
         held = replace(problem, goal=replace(problem.goal, reach=None, poses=problem.goal.poses + (pose,)))
