@@ -241,6 +241,30 @@ def test_progress_on_a_terminal(tmp_path):
     assert "inchworm:" not in out
 
 
+BEHIND_A_LOW_WALL = {  # generality seed 27's miss: the paper's cube three cells behind a wall 2 high across the line
+    "grid": 24, "robots": 29, "apertures": [{"at": [0, 19, 1], "axis": "x"}],
+    "obstacles": [{"box": {"min": [10, 14, 0], "max": [10, 22, 1]}}],
+    "goal": {"robots": [{"at": at, "axis": axis} for at, axis in [
+        ([13, 20, 0], "x"), ([17, 17, 0], "y"), ([14, 16, 0], "x"), ([13, 16, 0], "y"),
+        ([13, 20, 1], "z"), ([17, 20, 1], "z"), ([17, 16, 1], "z"), ([13, 16, 1], "z"),
+        ([13, 20, 5], "x"), ([17, 17, 5], "y"), ([14, 16, 5], "x"), ([13, 16, 5], "y")]]},
+}
+
+
+@pytest.mark.slow
+def test_a_cube_behind_a_low_wall_lays_its_floor_ring_over_a_scaffold(cli, tmp_path):
+    """Each floor robot behind the wall needs a scaffold over it: the focused search along the scaffold chain
+    places the first in 349 builds, more than one budget of 150, so with one budget the cube's posts and top ring
+    go up on scaffolding and the ring beneath is never laid (the limit, 8 of 12 poses met)."""
+    problem = tmp_path / "behind.yaml"
+    problem.write_text(yaml.safe_dump(BEHIND_A_LOW_WALL))
+    result = cli("plan", problem, "--actions", *PACKS, "--planner", "assembly", "--time-limit", "40", "-o", tmp_path)
+    assert result.returncode == ExitCode.OK, result.stdout + result.stderr
+    assert "accepted by the simulator" in result.stdout
+    assert up_validate(tmp_path) == ValidationResultStatus.VALID
+    assert val_accepts(tmp_path)
+
+
 @pytest.mark.slow
 def test_a_reach_target_the_search_misses_is_held_by_the_pose_the_relaxation_places_first(cli, tmp_path):
     """The reach as given reaches the limit (its chain leads over the wall at z = 9, one cell too high for a hung

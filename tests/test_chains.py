@@ -1,4 +1,5 @@
-"""The scaffold chains behind the goal (planner/assembly/goals.py): where the backward search may stop early."""
+"""The goal as the search reads it (planner/assembly/goals.py): where the scaffold chains' backward search may stop
+early, and which placements shut a goal pose for good."""
 
 from __future__ import annotations
 
@@ -9,12 +10,13 @@ from pathlib import Path
 import numpy as np
 
 import inchworm
-from inchworm.model.grounding import build_schemas, canonical_schemas
+from inchworm.model.grounding import build_schemas, canonical_schemas, ground
 from inchworm.planner.assembly import goals
 from inchworm.planner.assembly.transit import Moves
 from inchworm.planner.repair import Faults, site_with_faults
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from assembly_tasks import high, write  # noqa: E402
 
@@ -48,3 +50,27 @@ def test_one_of_each_keeps_every_value_once():
     flat = rng.integers(0, 50, size=400)
     picked = flat[goals.one_of_each(flat, np.zeros(50, dtype=np.int64))]
     assert sorted(picked.tolist()) == sorted(set(flat.tolist()))
+
+
+def test_a_goal_pose_is_shut_exactly_when_every_action_that_ends_there_needs_a_cell_the_structure_holds():
+    """The paper's cube: each post shuts the bottom-square robot beneath it, and nothing else shuts anything; the
+    arrivals are checked against every ground action of the task, enumerated apart from ``Moves``."""
+    task = inchworm.load(ROOT / "examples" / "cube.yaml", ("paper", "bridge"))
+    problem = task.problem
+    schemas = canonical_schemas(build_schemas(task.specs))
+    moves = Moves.of(problem, schemas)
+    goal = goals.goals_of(problem, moves)
+    every = list(ground(problem, schemas).actions())
+    shut = []
+    for placed in problem.goal.poses:
+        for i, part in enumerate(goal.parts):
+            if part.pose is None or part.pose == placed:
+                continue
+            arriving = [a for a in every if a.after_pose == part.pose]
+            assert arriving, f"some action puts a robot at {part.pose}"
+            expected = all(set(a.before + a.free + a.after) & set(placed.cells()) for a in arriving)
+            assert goal.shut(problem, moves, frozenset([i]), set(), placed) == expected, (placed, part.pose)
+            shut += [(placed, part.pose)] if expected else []
+    posts = [p for p in problem.goal.poses if p.axis == 2]
+    assert sorted(shut) == sorted((post, next(p for p in problem.goal.poses if p.axis != 2 and p.origin[2] == 0
+                                              and post.origin[:2] in [c[:2] for c in p.cells()])) for post in posts)

@@ -8,6 +8,7 @@ group's cells, around obstacles (a breadth-first search over the grid, vectorise
 
 from __future__ import annotations
 
+from collections.abc import Container
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -50,6 +51,14 @@ class Group:
 
 
 @dataclass(frozen=True)
+class Arrivals:
+    """The goal poses' ``arrivals`` by part, and the parts whose arrivals touch each cell."""
+
+    bodies: dict[int, tuple[frozenset[Cell], ...]]
+    by_cell: dict[Cell, tuple[int, ...]]
+
+
+@dataclass(frozen=True)
 class Goals:
     """The goal as the search reads it: its parts, their groups, and the scaffold chains to them."""
 
@@ -59,6 +68,32 @@ class Goals:
     chains: Chains | None  # scaffold lengths to the goal's parts; None without parts
     fields: np.ndarray  # (groups, X, Y, Z): every group's field, which is a view of its row
     by_group: dict[int, Goals] = field(default_factory=dict, compare=False, repr=False)  # of_group's, computed
+    arriving: dict[int, Arrivals] = field(default_factory=dict, compare=False, repr=False)  # ``arrivals``, once
+
+    def arrivals(self, problem: Problem, moves: Moves) -> Arrivals:
+        """Every goal pose's arrivals (``arrivals``) and the poses whose arrivals touch each cell, computed once."""
+        if not self.arriving:
+            bodies = {i: arrivals(problem, moves, part.pose) for i, part in enumerate(self.parts)
+                      if part.pose is not None}
+            by_cell: dict[Cell, set[int]] = {}
+            for i, found in bodies.items():
+                for cell in frozenset().union(*found):
+                    by_cell.setdefault(cell, set()).add(i)
+            self.arriving[0] = Arrivals(bodies, {c: tuple(sorted(i)) for c, i in by_cell.items()})
+        return self.arriving[0]
+
+    def shut(self, problem: Problem, moves: Moves, missing: frozenset[int], structure: Container[Cell],
+             pose: Pose) -> bool:
+        """True when a robot placed as structure at ``pose`` beside ``structure`` leaves some other ``missing``
+        goal pose with no action that could ever put a robot there: each needs a cell that one of them fills.
+        Structure never moves, so no plan goes on from such a build."""
+        known = self.arrivals(problem, moves)
+        placed = pose.cells()
+        for i in {i for c in placed for i in known.by_cell.get(c, ())}:
+            if i in missing and self.parts[i].pose != pose and known.bodies[i] and \
+                    all(any(c in structure or c in placed for c in body) for body in known.bodies[i]):
+                return True
+        return False
 
     def of_group(self, problem: Problem, moves: Moves, group: int) -> Goals:
         """These goals with the scaffold chains to ``group``'s parts alone, computed once per group."""
@@ -131,19 +166,29 @@ def makers(moves: Moves, pose: Pose) -> list[GroundAction]:
             for schemas in moves.placements for s in schemas if pose_of(s.after).axis == pose.axis]
 
 
+def _fits(problem: Problem, action: GroundAction) -> bool:
+    """True when every cell ``action`` touches lies in the grid, clear of obstacles (and its mover of rails)."""
+    blocked = problem.obstacles | problem.anchors
+    return all(problem.inside(c) and c not in blocked for c in action.before + action.free + action.after) and \
+        all(problem.inside(c) and c not in problem.obstacles for c in action.supported + action.occupied)
+
+
 def achiever_cells(problem: Problem, moves: Moves, pose: Pose) -> frozenset[Cell]:
     """Where a rider must lie to place a robot at ``pose``: the movers' cells of the placements that make it.
 
     Only placements whose cells all lie in the grid clear of obstacles count; empty when none does.
     """
-    blocked = problem.obstacles | problem.anchors
-    cells: set[Cell] = set()
-    for action in makers(moves, pose):
-        body = action.before + action.free + action.after
-        if all(problem.inside(c) and c not in blocked for c in body) and \
-                all(problem.inside(c) and c not in problem.obstacles for c in action.supported + action.occupied):
-            cells.update(action.before)
-    return frozenset(cells)
+    return frozenset(c for action in makers(moves, pose) if _fits(problem, action) for c in action.before)
+
+
+def arrivals(problem: Problem, moves: Moves, pose: Pose) -> tuple[frozenset[Cell], ...]:
+    """The cells each action that leaves a robot at ``pose`` needs clear of structure (its mover's cells before and
+    after, and the cells it sweeps): placements, transit moves and insertions, those that fit the grid."""
+    found = [a for a in makers(moves, pose) if _fits(problem, a)]
+    found += [a for schemas in moves.transit for s in schemas if pose_of(s.after).axis == pose.axis
+              for a in [GroundAction(s, sub(pose.origin, pose_of(s.after).origin))] if _fits(problem, a)]
+    found += [a for a in moves.insertions if a.after_pose == pose]
+    return tuple(frozenset(a.before + a.free + a.after) for a in found)
 
 
 def goal_parts(problem: Problem) -> tuple[Part, ...]:

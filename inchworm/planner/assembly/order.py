@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 
 PROGRESS_EVERY = 1.0  # seconds between progress lines
 SUBGOAL_BUDGET = 150  # structures a focused search on one goal group may expand
+CHAINED_SHARE = 4  # budgets for the focused search along the scaffold chain: a scaffold takes more robots
 SUBGOAL_CHOICES = 3  # goal groups tried after each placement before the serialized search goes back
 PROBE_BUDGET = 30  # expansions for a failed goal group at each earlier structure (a backjump), SUBGOAL_BUDGET in all
 STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter plan
@@ -143,6 +144,8 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
         if entry.exact:
             options = Options.of(problem, moves, build)
         else:
+            if shuts_a_goal_pose(problem, moves, goals, build):
+                continue
             if capacity is not None and not _stands(capacity, build, estimate, value, frontier):
                 continue
             build, options = evaluated(problem, moves, goals, build, chained)
@@ -168,6 +171,16 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
             seen[child.key] = child.steps
             frontier.push(estimate(child), child)
     return None
+
+
+def shuts_a_goal_pose(problem: Problem, moves: Moves, goals: Goals, build: Build) -> bool:
+    """True when the robot the build placed last leaves a missing goal pose that no action can ever reach
+    (``Goals.shut``): no plan goes on from it. Its parent did not, so only the last robot is asked about."""
+    last = build.robots[-1] if build.parent is not None else None
+    if last is None or not last.structure:
+        return False
+    structure = {c for r in build.robots[:-1] if r.structure for c in r.cells}
+    return goals.shut(problem, moves, build.missing, structure, last.pose)
 
 
 def fewest_steps(build: Build) -> tuple[int, ...]:
@@ -288,7 +301,7 @@ class Serial:
     def place(self, build: Build, group: int, budget: int = SUBGOAL_BUDGET) -> Build | None:
         """A build from ``build`` with every part of ``group`` placed, by a focused search within ``budget``
         (ties to fewer steps, then again with ties to the robot placed nearest the group); for poses or cells
-        neither places, a third that follows the scaffold chain to them."""
+        neither places, a third that follows the scaffold chain to them, within ``CHAINED_SHARE`` budgets."""
         members = self.goals.groups[group].parts
         placed = lambda b: not any(i in b.missing for i in members)  # noqa: E731
         estimate = strained(focused(self.goals, group), self.capacity)
@@ -302,7 +315,8 @@ class Serial:
         goals = self.goals.of_group(self.problem, self.moves, group)
         start = replace(build, chain=goals.chains.gap([None] + [r.pose for r in build.robots if r.structure]))
         return best_first(self.problem, self.moves, goals, start, strained(focused(goals, group, True),
-                          self.capacity), placed, self.clock, budget, chained=False, capacity=self.capacity)
+                          self.capacity), placed, self.clock, CHAINED_SHARE * budget, chained=False,
+                          capacity=self.capacity)
 
     def push(self, stack: list[Level], at: int, group: int, found: Build) -> None:
         """``found`` (``group`` placed from ``stack[at]``) on top of ``stack[at]``, the levels above it dropped."""
