@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from inchworm.model.geometry import ROBOT_LENGTH, Cell, Pose, pose_of, poses_over, sub
-from inchworm.model.grounding import GroundAction, WorldMasks, window
+from inchworm.model.grounding import GroundAction, Schema, WorldMasks, window
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.transit import Moves
 
@@ -160,10 +160,16 @@ def one_of_each(flat: np.ndarray, slots: np.ndarray) -> np.ndarray:
     return order[slots[flat] == order]
 
 
+def ending_at(by_axis: tuple[tuple[Schema, ...], ...], pose: Pose) -> list[GroundAction]:
+    """The schemas of ``by_axis`` (``Moves.placements`` or ``Moves.transit``) grounded so that their mover ends at
+    ``pose`` (wherever they may apply)."""
+    return [GroundAction(s, sub(pose.origin, pose_of(s.after).origin))
+            for schemas in by_axis for s in schemas if pose_of(s.after).axis == pose.axis]
+
+
 def makers(moves: Moves, pose: Pose) -> list[GroundAction]:
     """The ground placements whose mover ends at ``pose`` (wherever they may apply)."""
-    return [GroundAction(s, sub(pose.origin, pose_of(s.after).origin))
-            for schemas in moves.placements for s in schemas if pose_of(s.after).axis == pose.axis]
+    return ending_at(moves.placements, pose)
 
 
 def _fits(problem: Problem, action: GroundAction) -> bool:
@@ -184,10 +190,8 @@ def achiever_cells(problem: Problem, moves: Moves, pose: Pose) -> frozenset[Cell
 def arrivals(problem: Problem, moves: Moves, pose: Pose) -> tuple[frozenset[Cell], ...]:
     """The cells each action that leaves a robot at ``pose`` needs clear of structure (its mover's cells before and
     after, and the cells it sweeps): placements, transit moves and insertions, those that fit the grid."""
-    found = [a for a in makers(moves, pose) if _fits(problem, a)]
-    found += [a for schemas in moves.transit for s in schemas if pose_of(s.after).axis == pose.axis
-              for a in [GroundAction(s, sub(pose.origin, pose_of(s.after).origin))] if _fits(problem, a)]
-    found += [a for a in moves.insertions if a.after_pose == pose]
+    found = [a for a in ending_at(moves.placements, pose) + ending_at(moves.transit, pose) if _fits(problem, a)]
+    found += [a for a in moves.insertions if a.after_pose == pose]  # grounded only where they fit
     return tuple(frozenset(a.before + a.free + a.after) for a in found)
 
 
