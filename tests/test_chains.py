@@ -74,3 +74,71 @@ def test_a_goal_pose_is_shut_exactly_when_every_action_that_ends_there_needs_a_c
     posts = [p for p in problem.goal.poses if p.axis == 2]
     assert sorted(shut) == sorted((post, next(p for p in problem.goal.poses if p.axis != 2 and p.origin[2] == 0
                                               and post.origin[:2] in [c[:2] for c in p.cells()])) for post in posts)
+
+
+
+# The cube of twelve poses at GS 40 after step 213 of its plan, with the robot then in transit on the rail (r12)
+# failed there: deliveries now reach the cube only over a scaffold that climbs past r12.
+CUBE_PAST_A_FAILED_ROBOT = """\
+grid: [40, 40, 40]
+robots: 50
+apertures:
+  - {at: [0, 0, 1], axis: x}
+structure:
+  - {name: r1, at: [4, 0, 0], axis: x}
+  - {name: r2, at: [8, 0, 0], axis: x}
+  - {name: r3, at: [12, 0, 0], axis: x}
+  - {name: r4, at: [16, 0, 0], axis: x}
+  - {name: r5, at: [20, 0, 0], axis: x}
+  - {name: r6, at: [24, 0, 0], axis: y}
+  - {name: r7, at: [25, 0, 0], axis: x}
+  - {name: r8, at: [24, 4, 0], axis: x}
+  - {name: r9, at: [29, 0, 0], axis: x}
+  - {name: r10, at: [28, 1, 0], axis: y}
+  - {name: r11, at: [33, 0, 0], axis: y}
+failed:
+  - {name: r12, at: [17, 0, 1], axis: x}
+goal:
+  robots:
+    - {at: [29, 0, 0], axis: x}
+    - {at: [33, 0, 0], axis: y}
+    - {at: [30, 4, 0], axis: x}
+    - {at: [29, 1, 0], axis: y}
+    - {at: [29, 0, 1], axis: z}
+    - {at: [33, 0, 1], axis: z}
+    - {at: [33, 4, 1], axis: z}
+    - {at: [29, 4, 1], axis: z}
+    - {at: [29, 0, 5], axis: x}
+    - {at: [33, 0, 5], axis: y}
+    - {at: [30, 4, 5], axis: x}
+    - {at: [29, 1, 5], axis: y}
+"""
+
+
+def test_a_focused_search_never_hands_back_a_build_that_shuts_another_goal_pose(tmp_path):
+    """Placed one goal group at a time (``Serial.place``), the top beam, then the post beneath it, then the
+    post at its other end: that post, placed the quickest way, would shut the bottom-square robot under it,
+    so the search must look further and give no build, or one that leaves every missing goal pose open."""
+    from inchworm.model.geometry import Pose
+    from inchworm.model.symmetry import canonical
+    from inchworm.planner.assembly.builds import root_build
+    from inchworm.planner.assembly.order import Clock, Serial, shuts_a_goal_pose
+
+    path = tmp_path / "site.yaml"
+    path.write_text(CUBE_PAST_A_FAILED_ROBOT)
+    task = inchworm.load(path, ("paper", "bridge"))
+    schemas = canonical_schemas(build_schemas(task.specs))
+    problem = canonical(task.problem, schemas).problem
+    moves = Moves.of(problem, schemas)
+    goal = goals.goals_of(problem, moves)
+    serial = Serial(problem, moves, goal, Clock(None, None), True)
+
+    def group(origin: tuple[int, int, int], axis: int) -> int:
+        return next(g for g, found in enumerate(goal.groups) if goal.parts[found.parts[0]].pose == Pose(origin, axis))
+
+    build = root_build(problem, goal)
+    for origin, axis in (((29, 1, 5), 1), ((29, 0, 1), 2)):
+        build = serial.place(build, group(origin, axis))
+        assert build is not None and not shuts_a_goal_pose(problem, moves, goal, build)
+    last = serial.place(build, group((29, 4, 1), 2))
+    assert last is None or not shuts_a_goal_pose(problem, moves, goal, last)

@@ -162,7 +162,8 @@ def best_first(problem: Problem, moves: Moves, goals: Goals, start: Build, estim
         if not build.can_deliver(problem):
             continue
         children = _children(problem, goals, successors(problem, moves, goals, build, options), bound)
-        done = [c for c in children if reached(c) and (capacity is None or capacity.holds(c))]
+        done = [c for c in children if reached(c) and (capacity is None or capacity.holds(c))
+                and not (c.missing and shuts_a_goal_pose(problem, moves, goals, c))]
         if done:
             return min(done, key=lambda c: c.steps)
         for child in children:
