@@ -277,3 +277,17 @@ def test_a_reach_target_the_search_misses_is_held_by_the_pose_the_relaxation_pla
     assert "accepted by the simulator" in result.stdout
     assert up_validate(tmp_path) == ValidationResultStatus.VALID
     assert val_accepts(tmp_path)
+
+
+def test_a_floor_target_takes_the_short_plan_the_beam_priced_in_steps_finds(cli, tmp_path):
+    """The build-order searches count robots: at GS 30 their plan delivers 8 robots in 116 steps, walking each down
+    a long line. The beam over deliveries, priced in steps, finds 8 robots in 44 (``beam.py``)."""
+    problem = tmp_path / "floor.yaml"
+    problem.write_text(yaml.safe_dump({"grid": 30, "robots": 30, "apertures": [{"at": [0, 0, 1], "axis": "x"}],
+                                       "goal": {"reach": [18, 15, 0]}}))
+    result = cli("plan", problem, "--actions", *PACKS, "--planner", "assembly", "--time-limit", "60", "-o", tmp_path)
+    assert result.returncode == ExitCode.OK, result.stdout + result.stderr
+    steps = int(re.search(r"plan: (\d+) steps", result.stdout).group(1))
+    assert steps <= 50, result.stdout
+    assert up_validate(tmp_path) == ValidationResultStatus.VALID
+    assert val_accepts(tmp_path)

@@ -17,6 +17,7 @@ from conftest import EXAMPLES, ROOT, child_processes
 from inchworm.compiler.reach import unreachable_reason
 from inchworm.errors import ExitCode, LimitError, NoPlanError, PlannerError
 from inchworm.planner import portfolio
+from inchworm.planner.assembly import beam
 from inchworm.planner.portfolio import Failure, failure
 from inchworm.processes import alive, command_line, descendants
 from relay_task import relay
@@ -28,7 +29,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from assembly_tasks import bridge, cube, cubes, reach, write  # noqa: E402
 
 FLOOR = reach(10, (7, 6, 0), "floor target", ("paper",))  # assembly 9 steps, Fast Downward (LAMA) 15
-HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # assembly 21 steps, Fast Downward 19
+HIGH = reach(8, (6, 6, 3), "high 3D target", ("paper", "bridge"))  # Fast Downward 19 steps; assembly 16, 21 unbeamed
 FAR_FLOOR = reach(50, (27, 38, 0), "floor target", ("paper", "bridge"))  # the full set's: assembly 1 s, LAMA none in 60
 
 
@@ -73,6 +74,11 @@ def test_only_the_assembly_planner_solves_it_fast(tmp_path, cli):
 @pytest.mark.slow
 @pytest.mark.parametrize("bench, taken", [(FLOOR, "assembly"), (HIGH, "fd")])
 def test_when_both_answer_the_shorter_plan_is_taken(bench, taken, tmp_path, monkeypatch, no_process_left):
+    """Fast Downward's plan is taken where it is the shorter: on the high target, once the assembly planner's
+    beam search for a shorter plan is off (it finds 16 steps to LAMA's 19; the children are forked, so they
+    plan without it too)."""
+    if taken == "fd":
+        monkeypatch.setattr(beam, "WIDTHS", ())
     task = _load(bench, tmp_path)
     alone = {p: task.plan(planner=p, time_limit=60).length for p in ("assembly", "fd")}
     assert alone[taken] < alone[({"assembly", "fd"} - {taken}).pop()], alone

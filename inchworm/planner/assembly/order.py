@@ -21,6 +21,7 @@ from inchworm.model.geometry import ROBOT_LENGTH, robots_to_hold
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.model.state import State, goal_reached
+from inchworm.planner.assembly.beam import beam_shorter
 from inchworm.planner.assembly.builds import (
     Build,
     Key,
@@ -45,6 +46,8 @@ STEPS_PER_ROBOT = 4  # plan steps worth one robot in the search for a shorter pl
 SHORTER_MIN_BUDGET = 100  # expansions the search for a shorter plan may always take
 SHORTER_SHARE = 4  # the search for a shorter plan takes at most 1/this of the expansions the first took
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
+BEAM_SHARE = 1.0  # the beam search for a shorter plan may take as long as the searches before it...
+BEAM_MIN_SECONDS = 1.0  # ...and at least this long (within the deadline)
 
 
 @dataclass(frozen=True)
@@ -304,7 +307,7 @@ class Serial:
         (ties to fewer steps, then again with ties to the robot placed nearest the group); for poses or cells
         neither places, a third that follows the scaffold chain to them, within ``CHAINED_SHARE`` budgets."""
         members = self.goals.groups[group].parts
-        placed = lambda b: not any(i in b.missing for i in members)  # noqa: E731
+        placed = lambda b: not any(i in b.missing for i in members)
         estimate = strained(focused(self.goals, group), self.capacity)
         for rank in (fewest_steps, nearest(self.goals, group)):
             found = best_first(self.problem, self.moves, self.goals, build, estimate, placed, self.clock, budget,
@@ -346,8 +349,9 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
            report: Callable[[str], None] | None = None, improve: bool = True,
            capacity: Capacity | None = None) -> Outcome:
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
-    whole goal; then (``improve``) a search for a shorter plan; with a ``capacity``, every state within it.
-    Raises NoPlanError when every build was tried, LimitError at the deadline before any plan."""
+    whole goal; then (``improve``) a search for a shorter plan and a beam search priced in steps (``beam``);
+    with a ``capacity``, every state within it. Raises NoPlanError when every build was tried, LimitError at
+    the deadline before any plan."""
     clock = Clock(deadline, report, len(goals.parts), problem.robots + len(problem.transit))
     root = root_build(problem, goals)
     if _done(problem, root):
@@ -368,7 +372,17 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
         raise NoPlanError(_exhausted(problem, clock, capacity), proof=False)
     if improve:
         found = shorter(problem, moves, goals, root, found, clock, capacity) or found
+        found = beam_shorter(problem, moves, goals, root, found, lambda b: heuristic(goals, b),
+                             lambda b: shuts_a_goal_pose(problem, moves, goals, b), _beam_until(clock), capacity) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
+
+
+def _beam_until(clock: Clock) -> float:
+    """When the beam search for a shorter plan stops: after ``BEAM_SHARE`` of the time searched so far, at least
+    ``BEAM_MIN_SECONDS``, never past the deadline."""
+    now = time.monotonic()
+    until = now + max(BEAM_MIN_SECONDS, BEAM_SHARE * (now - clock.start))
+    return until if clock.deadline is None else min(until, clock.deadline)
 
 
 def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Build, clock: Clock,
