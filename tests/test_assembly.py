@@ -291,3 +291,15 @@ def test_a_floor_target_takes_the_short_plan_the_beam_priced_in_steps_finds(cli,
     assert steps <= 50, result.stdout
     assert up_validate(tmp_path) == ValidationResultStatus.VALID
     assert val_accepts(tmp_path)
+
+
+def test_a_plan_wanted_at_once_gets_the_beam_briefly(tmp_path):
+    """Without ``improve`` (repair's rest of the build), no search for a shorter plan, but ``BEAM_FIRST_SECONDS`` of
+    the beam: the floor target at GS 30 in 44 steps, not the first plan's 116."""
+    problem = tmp_path / "floor.yaml"
+    problem.write_text(yaml.safe_dump({"grid": 30, "robots": 30, "apertures": [{"at": [0, 0, 1], "axis": "x"}],
+                                       "goal": {"reach": [18, 15, 0]}}))
+    task = inchworm.load(problem, PACKS)
+    result = task.plan(planner="assembly", improve=False, pipeline=False, time_limit=60)
+    assert result.length <= 50, result.detail
+    assert task.validate(result).ok

@@ -48,6 +48,7 @@ SHORTER_SHARE = 4  # the search for a shorter plan takes at most 1/this of the e
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 BEAM_SHARE = 1.0  # the beam search for a shorter plan may take as long as the searches before it...
 BEAM_MIN_SECONDS = 1.0  # ...and at least this long (within the deadline)
+BEAM_FIRST_SECONDS = 0.3  # the beam's time when a plan is wanted at once (``improve=False``: repair's rest)
 
 
 @dataclass(frozen=True)
@@ -349,8 +350,8 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
            report: Callable[[str], None] | None = None, improve: bool = True,
            capacity: Capacity | None = None) -> Outcome:
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
-    whole goal; then (``improve``) a search for a shorter plan and a beam search priced in steps (``beam``);
-    with a ``capacity``, every state within it. Raises NoPlanError when every build was tried, LimitError at
+    whole goal; then (``improve``) a search for a shorter plan, and a beam search priced in steps (``beam``;
+    briefly without ``improve``); with a ``capacity``, every state within it. Raises NoPlanError when every build was tried, LimitError at
     the deadline before any plan."""
     clock = Clock(deadline, report, len(goals.parts), problem.robots + len(problem.transit))
     root = root_build(problem, goals)
@@ -372,16 +373,18 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
         raise NoPlanError(_exhausted(problem, clock, capacity), proof=False)
     if improve:
         found = shorter(problem, moves, goals, root, found, clock, capacity) or found
+    if not any(part.pose is not None for part in goals.parts):  # goal poses go in an order cheap builds break
         found = beam_shorter(problem, moves, goals, root, found, lambda b: heuristic(goals, b),
-                             lambda b: shuts_a_goal_pose(problem, moves, goals, b), _beam_until(clock), capacity) or found
+                             lambda b: shuts_a_goal_pose(problem, moves, goals, b), _beam_until(clock, improve),
+                             capacity) or found
     return Outcome(found.plan(), found.delivered, clock.explored)
 
 
-def _beam_until(clock: Clock) -> float:
+def _beam_until(clock: Clock, improve: bool) -> float:
     """When the beam search for a shorter plan stops: after ``BEAM_SHARE`` of the time searched so far, at least
-    ``BEAM_MIN_SECONDS``, never past the deadline."""
+    ``BEAM_MIN_SECONDS`` (without ``improve``, ``BEAM_FIRST_SECONDS``), never past the deadline."""
     now = time.monotonic()
-    until = now + max(BEAM_MIN_SECONDS, BEAM_SHARE * (now - clock.start))
+    until = now + (max(BEAM_MIN_SECONDS, BEAM_SHARE * (now - clock.start)) if improve else BEAM_FIRST_SECONDS)
     return until if clock.deadline is None else min(until, clock.deadline)
 
 
