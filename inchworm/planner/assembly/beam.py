@@ -107,6 +107,8 @@ def _beam(problem: Problem, moves: Moves, goals: Goals, root: Build, best: Build
         guessed.sort(key=lambda entry: entry[:2])
         priced = []
         for _, order, child, _ in guessed[:EVALUATED * width]:
+            if time.monotonic() >= until:
+                break
             if child.steps >= best.steps or (capacity is not None and not capacity.holds(child)):
                 continue
             child, options = evaluated(problem, moves, goals, child, chained=False)

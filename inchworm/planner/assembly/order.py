@@ -48,7 +48,7 @@ SHORTER_SHARE = 4  # the search for a shorter plan takes at most 1/this of the e
 OTHER_GAPS = 0.02  # weight of the gaps to every missing part, beside the nearest one
 BEAM_SHARE = 1.0  # the beam search for a shorter plan may take as long as the searches before it...
 BEAM_MIN_SECONDS = 1.0  # ...and at least this long (within the deadline)
-BEAM_FIRST_SECONDS = 0.3  # the beam's time when a plan is wanted at once (``improve=False``: repair's rest)
+BEAM_FIRST_SECONDS = 0.2  # the beam's time when a plan is wanted at once (``improve=False``: repair's rest)
 
 
 @dataclass(frozen=True)
