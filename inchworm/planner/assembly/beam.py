@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from inchworm.model.problem import Problem
-from inchworm.model.state import State, goal_reached
 from inchworm.planner.assembly.builds import Build, Options, evaluated, successors
 from inchworm.planner.assembly.goals import Goals
 from inchworm.planner.assembly.transit import Moves
@@ -38,29 +37,30 @@ EVALUATED = 3  # children given exact paths per build kept
 DISTANCE_WEIGHT = 0.5  # steps per cell of distance to the goal in the approach
 
 
+def _to_missing(goals: Goals, build: Build, cells: np.ndarray) -> np.ndarray | None:
+    """Per row of ``cells`` ((n, k, 3)), the distance to the nearest part ``build`` still misses; None when none is."""
+    groups = sorted(goals.groups_of(build.missing))
+    return goals.nearest(cells)[groups].min(axis=0) if groups else None
+
+
 def approach(goals: Goals, build: Build, options: Options) -> float:
     """The next robot's cheapest way to the work: transit depth plus ``DISTANCE_WEIGHT`` times the distance to
     the nearest missing goal part, over every pose it can reach."""
-    groups = sorted(goals.groups_of(build.missing))
     best = np.inf
     for source in options.sources:
         poses = list(source.paths.depth)
-        if not poses or not groups:
-            continue
-        cells = np.array([pose.cells() for pose in poses], dtype=np.int64)
-        distance = goals.nearest(cells)[groups].min(axis=0)
-        depth = np.fromiter(source.paths.depth.values(), dtype=np.float64, count=len(poses))
-        best = min(best, float((depth + DISTANCE_WEIGHT * distance).min()))
+        distance = _to_missing(goals, build, np.array([pose.cells() for pose in poses], dtype=np.int64)) \
+            if poses else None
+        if distance is not None:
+            depth = np.fromiter(source.paths.depth.values(), dtype=np.float64, count=len(poses))
+            best = min(best, float((depth + DISTANCE_WEIGHT * distance).min()))
     return 0.0 if best == np.inf else best
 
 
 def _opened(goals: Goals, parent: float, child: Build) -> float:
     """A child's approach guessed without its paths: the parent's, or the new robot's delivery and distance."""
-    groups = sorted(goals.groups_of(child.missing))
-    if not groups:
-        return parent
-    cells = np.array([child.robots[-1].cells], dtype=np.int64)
-    return min(parent, child.delivery.length + DISTANCE_WEIGHT * float(goals.nearest(cells)[groups].min()))
+    distance = _to_missing(goals, child, np.array([child.robots[-1].cells], dtype=np.int64))
+    return parent if distance is None else min(parent, child.delivery.length + DISTANCE_WEIGHT * float(distance[0]))
 
 
 Needed = Callable[[Build], float]  # the robots a build still needs (the build order's heuristic)
@@ -71,22 +71,26 @@ def beam_shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, foun
                  dead: Dead, until: float, capacity: Capacity | None = None) -> Build | None:
     """A build that reaches the goal in fewer steps than ``found``, by the beams of ``WIDTHS`` in turn, each
     until ``until`` (``time.monotonic``); None when none is shorter."""
+    start, options = evaluated(problem, moves, goals, root)
+    first = [(start, options, approach(goals, start, options))]
     best = found
     for width in WIDTHS:
-        best = _beam(problem, moves, goals, root, best, needed, dead, width, until, capacity) or best
+        best = _beam(problem, moves, goals, first, best, needed, dead, width, until, capacity) or best
         if time.monotonic() >= until:
             break
     return best if best is not found else None
 
 
-def _beam(problem: Problem, moves: Moves, goals: Goals, root: Build, best: Build, needed: Needed, dead: Dead,
-          width: int, until: float, capacity: Capacity | None) -> Build | None:
+def _beam(problem: Problem, moves: Moves, goals: Goals, level: list[tuple[Build, Options, float]], best: Build,
+          needed: Needed, dead: Dead, width: int, until: float, capacity: Capacity | None) -> Build | None:
     robots = best.delivered
-    start, options = evaluated(problem, moves, goals, root)
-    level = [(start, options, approach(goals, start, options))]
+
+    def price(build: Build, near: float) -> float:
+        return build.steps + max(robots - build.delivered, needed(build)) * (near + 1)
+
     shorter = None
     while level and time.monotonic() < until:
-        guessed: list[tuple[float, int, Build, float]] = []
+        guessed: list[tuple[float, int, Build]] = []
         seen: set = set()
         for build, options, near in level:
             if not build.can_deliver(problem):
@@ -95,26 +99,23 @@ def _beam(problem: Problem, moves: Moves, goals: Goals, root: Build, best: Build
                 if child.key in seen or child.steps >= best.steps:
                     continue
                 seen.add(child.key)
-                if not child.missing and goal_reached(problem, State(child.robots, ())):
+                if not child.missing and child.reaches_goal(problem):
                     if capacity is None or capacity.holds(child):
                         best = shorter = child
                     continue
                 if dead(child):
                     continue
-                left = max(robots - child.delivered, needed(child))
-                guess = _opened(goals, near, child)
-                guessed.append((child.steps + left * (guess + 1), len(guessed), child, guess))
+                guessed.append((price(child, _opened(goals, near, child)), len(guessed), child))
         guessed.sort(key=lambda entry: entry[:2])
         priced = []
-        for _, order, child, _ in guessed[:EVALUATED * width]:
+        for _, order, child in guessed[:EVALUATED * width]:
             if time.monotonic() >= until:
                 break
             if child.steps >= best.steps or (capacity is not None and not capacity.holds(child)):
                 continue
             child, options = evaluated(problem, moves, goals, child, chained=False)
             near = approach(goals, child, options)
-            left = max(robots - child.delivered, needed(child))
-            priced.append((child.steps + left * (near + 1), order, child, options, near))
+            priced.append((price(child, near), order, child, options, near))
         priced.sort(key=lambda entry: entry[:2])
         level = _distinct(priced, width)
     return shorter

@@ -22,7 +22,7 @@ from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
 from inchworm.planner.assembly.goals import FAR, Goals
 from inchworm.planner.assembly.transit import Moves, Paths, paths_from, placements, shortest_paths
-from inchworm.model.state import Robot, State, initial_state
+from inchworm.model.state import Robot, State, goal_reached, initial_state
 
 
 Key = int  # the standing robots, hashed: ``standing`` of each, summed by exclusive or (``key_of``)
@@ -100,6 +100,9 @@ class Build:
 
     def occupancy(self) -> dict[Cell, Robot]:
         return State(self.robots, ()).occupancy()
+
+    def reaches_goal(self, problem: Problem) -> bool:
+        return goal_reached(problem, State(self.robots, ()))
 
     def plan(self) -> list[GroundAction]:
         deliveries: list[Delivery] = []

@@ -20,7 +20,6 @@ from inchworm.errors import LimitError, NoPlanError
 from inchworm.model.geometry import ROBOT_LENGTH, robots_to_hold
 from inchworm.model.grounding import GroundAction
 from inchworm.model.problem import Problem
-from inchworm.model.state import State, goal_reached
 from inchworm.planner.assembly.beam import beam_shorter
 from inchworm.planner.assembly.builds import (
     Build,
@@ -258,7 +257,7 @@ def serialized(problem: Problem, moves: Moves, goals: Goals, root: Build, clock:
     while stack:
         top = stack[-1]
         if not top.build.missing:
-            return top.build if _done(problem, top.build) else None
+            return top.build if top.build.reaches_goal(problem) else None
         if not top.untried:
             stack.pop()
             continue
@@ -308,7 +307,7 @@ class Serial:
         (ties to fewer steps, then again with ties to the robot placed nearest the group); for poses or cells
         neither places, a third that follows the scaffold chain to them, within ``CHAINED_SHARE`` budgets."""
         members = self.goals.groups[group].parts
-        placed = lambda b: not any(i in b.missing for i in members)
+        placed = lambda b: not any(i in b.missing for i in members)  # noqa: E731
         estimate = strained(focused(self.goals, group), self.capacity)
         for rank in (fewest_steps, nearest(self.goals, group)):
             found = best_first(self.problem, self.moves, self.goals, build, estimate, placed, self.clock, budget,
@@ -351,11 +350,11 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
            capacity: Capacity | None = None) -> Outcome:
     """The build order: goal groups one at a time first, then (when that fails) greedy best-first on the
     whole goal; then (``improve``) a search for a shorter plan, and a beam search priced in steps (``beam``;
-    briefly without ``improve``); with a ``capacity``, every state within it. Raises NoPlanError when every build was tried, LimitError at
-    the deadline before any plan."""
+    briefly without ``improve``); with a ``capacity``, every state within it. Raises NoPlanError when every
+    build was tried, LimitError at the deadline before any plan."""
     clock = Clock(deadline, report, len(goals.parts), problem.robots + len(problem.transit))
     root = root_build(problem, goals)
-    if _done(problem, root):
+    if root.reaches_goal(problem):
         return Outcome([], 0, 0)
     if not root.waiting and (not problem.open_apertures or not problem.robots):
         raise NoPlanError(f"assembly: no robot can move, so the goal cannot be reached: {_idle(problem)}")
@@ -367,7 +366,7 @@ def search(problem: Problem, moves: Moves, goals: Goals, deadline: float | None,
             serialized(problem, moves, goals, root, clock, False, capacity)
     if found is None:
         found = best_first(problem, moves, goals, root, strained(lambda b: heuristic(goals, b), capacity),
-                           lambda b: not b.missing and _done(problem, b), clock, capacity=capacity,
+                           lambda b: not b.missing and b.reaches_goal(problem), clock, capacity=capacity,
                            rank=nearest(goals))
     if found is None:
         raise NoPlanError(_exhausted(problem, clock, capacity), proof=False)
@@ -394,7 +393,7 @@ def shorter(problem: Problem, moves: Moves, goals: Goals, root: Build, found: Bu
     expansions the first took; None when it finds nothing shorter in that effort or before the deadline."""
     estimate = strained(lambda b: heuristic(goals, b) + b.steps / STEPS_PER_ROBOT, capacity)
     try:
-        return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and _done(problem, b),
+        return best_first(problem, moves, goals, root, estimate, lambda b: not b.missing and b.reaches_goal(problem),
                           clock, budget=max(SHORTER_MIN_BUDGET, clock.explored // SHORTER_SHARE), bound=found.steps,
                           capacity=capacity, explore=False)
     except LimitError:
@@ -434,8 +433,4 @@ def _from_site(problem: Problem) -> str:
 
 def _count(n: int, what: str) -> str:
     return f"{n} {what}" + ("" if n == 1 else "s")
-
-
-def _done(problem: Problem, build: Build) -> bool:
-    return goal_reached(problem, State(build.robots, ()))
 
